@@ -1,0 +1,64 @@
+#pragma once
+// The contact law of Gallas et al. (1996), as small stateless functions shared
+// by the force loop, the diagnostics and the stability estimates.
+//
+//   N = [ Y ξ^{3/2} − γ_n m_ij (v_ij·n) ] n,           Y = 𝒴 / sqrt(1/R_i + 1/R_j)
+//   S = −min(γ_s m_ij |V|, μ |N|) V/|V|,
+//   V = v_ij − (v_ij·n) n + n × (R_i Ω_i + R_j Ω_j)     (the paper's (r_i − r_j) is n)
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+namespace segsweep::contact {
+
+using Vec3 = Eigen::Vector3d;
+
+// Hertz prefactor Y for inverse radii; a wall grain enters with its own radius.
+inline double hertz_stiffness(double modulus, double inv_radius_i, double inv_radius_j) {
+  return modulus / std::sqrt(inv_radius_i + inv_radius_j);
+}
+
+inline double reduced_mass(double inv_mass_i, double inv_mass_j) {
+  return 1.0 / (inv_mass_i + inv_mass_j);
+}
+
+// Scalar normal force along n: elastic Hertz term minus mass-proportional damping.
+// `floor` is −∞ in paper mode and 0 when attractive forces are clamped, so that
+// the choice costs a max, not a branch.
+inline double normal_force(double stiffness, double overlap, double gamma_n, double reduced_mass,
+                           double normal_speed, double floor) {
+  const double elastic = stiffness * overlap * std::sqrt(overlap);
+  return std::max(elastic - gamma_n * reduced_mass * normal_speed, floor);
+}
+
+// Viscous shear capped by Coulomb friction; zero when the surfaces do not slide.
+inline Vec3 shear_force(const Vec3& surface_velocity, double gamma_s, double reduced_mass,
+                        double friction, double normal) {
+  const double speed = surface_velocity.norm();
+  const double magnitude = std::min(gamma_s * reduced_mass * speed, friction * std::abs(normal));
+  const double scale = speed > 0 ? magnitude / speed : 0.0;
+  return -scale * surface_velocity;
+}
+
+// Tangential part of the relative velocity of the surfaces at the contact.
+inline Vec3 sliding_velocity(const Vec3& relative_velocity, const Vec3& n, double normal_speed) {
+  return relative_velocity - normal_speed * n;
+}
+
+// Torque on a body of radius R whose contact point sits at −R n from its centre.
+inline Vec3 shear_torque(double radius, const Vec3& n, const Vec3& shear) {
+  return -radius * n.cross(shear);
+}
+
+// Duration of an elastic Hertz impact and its largest overlap (Landau-Lifshitz):
+// ξ_max = (5 m v² / (4 Y))^{2/5}, t = 2.9432 ξ_max / v.
+inline double hertz_max_overlap(double stiffness, double reduced_mass, double speed) {
+  return std::pow(5.0 * reduced_mass * speed * speed / (4.0 * stiffness), 0.4);
+}
+inline double hertz_contact_time(double stiffness, double reduced_mass, double speed) {
+  return 2.9432 * hertz_max_overlap(stiffness, reduced_mass, speed) / speed;
+}
+
+}  // namespace segsweep::contact

@@ -1,0 +1,199 @@
+#include "Simulation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <utility>
+
+#include "ForceLoop.h"
+#include "GearIntegrator.h"
+#include "VerletIntegrator.h"
+
+namespace segsweep {
+
+namespace {
+
+template <unsigned Mask, class F>
+void call_if_possible(F& f) {
+  if constexpr (EffectSet<Mask>::possible) f(EffectSet<Mask>{});
+  else throw std::logic_error("impossible effect combination");
+}
+
+// One comparison per possible effect set, once per advance(): inside, every
+// effect is a compile-time constant.
+template <class F, unsigned... Masks>
+void with_effects(unsigned mask, F&& f, std::integer_sequence<unsigned, Masks...>) {
+  ((mask == Masks ? call_if_possible<Masks>(f) : void()), ...);
+}
+
+int position_derivative_count(IntegratorKind kind) {
+  return kind == IntegratorKind::gear ? GearIntegrator::position_derivatives
+                                      : VerletIntegrator::position_derivatives;
+}
+int omega_derivative_count(IntegratorKind kind) {
+  return kind == IntegratorKind::gear ? GearIntegrator::omega_derivatives
+                                      : VerletIntegrator::omega_derivatives;
+}
+
+void check_sizes(const Particles& p) {
+  const std::size_t n = p.size();
+  bool ok = p.inv_mass.size() == n && p.inv_inertia.size() == n && p.position.size() == n &&
+            p.velocity.size() == n && p.grain_count <= n;
+  for (const auto& d : p.position_derivatives) ok = ok && d.size() == n;
+  for (const auto& d : p.omega_derivatives) ok = ok && d.size() == n;
+  ok = ok && (p.omega.size() == n || p.omega.size() == 0);
+  if (!ok) throw std::invalid_argument("particle arrays have inconsistent lengths");
+}
+
+}  // namespace
+
+Simulation::Simulation(const Scene& scene, Particles particles)
+    : scene_(scene),
+      effects_(Effects::of(scene)),
+      particles_(std::move(particles)),
+      neighbors_(scene.skin, effects_.periodic_sides ? scene.container.side : 0.0) {
+  check_sizes(particles_);
+  effects_.intruder = particles_.size() > particles_.grain_count;
+  const std::size_t n = particles_.size();
+  const bool fresh =
+      int(particles_.position_derivatives.size()) != position_derivative_count(scene_.integrator);
+  if (fresh) particles_.position_derivatives.assign(position_derivative_count(scene_.integrator), {});
+  for (auto& d : particles_.position_derivatives) d.resize(fresh ? n : d.size());
+  if (effects_.rotation) {
+    const bool fresh_omega =
+        int(particles_.omega_derivatives.size()) != omega_derivative_count(scene_.integrator);
+    if (particles_.omega.size() != n) particles_.omega.resize(n);
+    if (fresh_omega) {
+      particles_.omega_derivatives.assign(omega_derivative_count(scene_.integrator), {});
+      for (auto& d : particles_.omega_derivatives) d.resize(n);
+    }
+  } else {
+    particles_.omega = {};
+    particles_.omega_derivatives.clear();
+  }
+  prepare_arrays();
+  rebuild_neighbors();
+  if (fresh) {
+    with_effects(effects_.mask(), [&](auto e) { accelerate<decltype(e)>(time()); },
+                 std::make_integer_sequence<unsigned, 256>{});
+    particles_.position_derivatives[0] = acceleration_;
+    if (effects_.rotation) particles_.omega_derivatives[0] = angular_acceleration_;
+  }
+}
+
+Simulation::Simulation(const Scene& scene, SimulationState state)
+    : scene_(scene),
+      effects_(Effects::of(scene)),
+      particles_(std::move(state.particles)),
+      neighbors_(scene.skin, effects_.periodic_sides ? scene.container.side : 0.0),
+      step_(state.step) {
+  check_sizes(particles_);
+  effects_.intruder = particles_.size() > particles_.grain_count;
+  const bool shaped =
+      int(particles_.position_derivatives.size()) == position_derivative_count(scene_.integrator) &&
+      particles_.rotating() == effects_.rotation &&
+      (!effects_.rotation ||
+       int(particles_.omega_derivatives.size()) == omega_derivative_count(scene_.integrator));
+  if (!shaped || state.neighbor_reference.size() != particles_.size())
+    throw std::invalid_argument("saved state does not match the scene's integrator and effects");
+  prepare_arrays();
+  neighbors_.build(particles_, state.neighbor_reference);
+}
+
+void Simulation::prepare_arrays() {
+  const std::size_t n = particles_.size();
+  inv_radius_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) inv_radius_[i] = 1.0 / particles_.radius[i];
+  acceleration_.resize(n);
+  if (effects_.rotation) angular_acceleration_.resize(n);
+}
+
+WallMotion Simulation::wall() const {
+  return effects_.vibration ? WallMotion::at<true>(scene_.vibration, time()) : WallMotion{};
+}
+
+void Simulation::rebuild_neighbors() {
+  if (effects_.periodic_sides) {
+    const double side = scene_.container.side;
+    auto wrap = [side](std::vector<double>& x) {
+      for (double& c : x) c -= side * std::floor(c / side + 0.5);
+    };
+    wrap(particles_.position.x);
+    wrap(particles_.position.y);
+  }
+  neighbors_.build(particles_, particles_.position);
+}
+
+template <class E>
+void Simulation::accelerate(double at_time) {
+  const ForceParameters k{scene_.grain,
+                          scene_.wall,
+                          1.0 / scene_.container.wall_radius,
+                          scene_.container.radius,
+                          scene_.container.side,
+                          scene_.gravity,
+                          scene_.clamp_attractive_normal ? 0.0
+                                                         : -std::numeric_limits<double>::infinity(),
+                          inv_radius_.data()};
+  compute_accelerations<E::gravity, E::rotation, E::grain_friction, E::wall_friction,
+                        E::lateral_wall, E::periodic_sides>(
+      particles_, neighbors_, k, WallMotion::at<E::vibration>(scene_.vibration, at_time),
+      acceleration_, angular_acceleration_);
+}
+
+// Two parallel regions a step: the force loop, then the corrector fused with
+// the next step's predictor and the largest displacement since the last
+// neighbour build (max is exact, so the rebuild schedule ignores thread count).
+template <class Integrator, class E>
+void Simulation::run(const Integrator& integrator, std::int64_t steps) {
+  if (steps <= 0) return;
+  const auto q = integrator.bind(particles_);
+  const int n = int(particles_.size());
+  const double* const acceleration[3] = {acceleration_.x.data(), acceleration_.y.data(),
+                                         acceleration_.z.data()};
+  const double* const angular[3] = {angular_acceleration_.x.data(), angular_acceleration_.y.data(),
+                                    angular_acceleration_.z.data()};
+  const double limit = neighbors_.rebuild_displacement2();
+  auto moved2 = [&](int i) {
+    const Vec3Array& ref = neighbors_.reference();
+    const double dx = q.x[0][i] - ref.x[i], dy = q.x[1][i] - ref.y[i], dz = q.x[2][i] - ref.z[i];
+    return dx * dx + dy * dy + dz * dz;
+  };
+  double worst = 0;
+#pragma omp parallel for schedule(static) reduction(max : worst)
+  for (int i = 0; i < n; ++i) {
+    integrator.template predict<E::rotation>(q, i);
+    worst = std::max(worst, moved2(i));
+  }
+  for (std::int64_t s = 0; s < steps; ++s) {
+    if (worst > limit) rebuild_neighbors();
+    accelerate<E>(double(step_ + 1) * scene_.time_step);
+    ++step_;
+    const bool last = s + 1 == steps;
+    worst = 0;
+#pragma omp parallel for schedule(static) reduction(max : worst)
+    for (int i = 0; i < n; ++i) {
+      integrator.template correct<E::rotation>(q, i, acceleration, angular);
+      if (!last) {
+        integrator.template predict<E::rotation>(q, i);
+        worst = std::max(worst, moved2(i));
+      }
+    }
+  }
+}
+
+void Simulation::advance(std::int64_t steps) {
+  with_effects(
+      effects_.mask(),
+      [&](auto e) {
+        using E = decltype(e);
+        if (scene_.integrator == IntegratorKind::gear)
+          run<GearIntegrator, E>(GearIntegrator(scene_.time_step, scene_.gear_corrector), steps);
+        else
+          run<VerletIntegrator, E>(VerletIntegrator(scene_.time_step), steps);
+      },
+      std::make_integer_sequence<unsigned, 256>{});
+}
+
+}  // namespace segsweep

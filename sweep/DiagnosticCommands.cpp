@@ -1,0 +1,182 @@
+#include "DiagnosticCommands.h"
+
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <sstream>
+
+#include "Collision.h"
+#include "Settling.h"
+#include "Simulation.h"
+
+namespace segsweep::cli {
+
+namespace {
+
+struct ContactOptions {
+  CollisionSetup setup;
+  Material material{};  // the pair's material: grain or wall, by --wall
+  bool material_given[3] = {false, false, false};
+  bool json = false;
+  double time_step = 0;  // 0: a fine step from the Hertz estimate
+  std::string integrator = "gear";
+};
+
+IntegratorKind parse_integrator(const std::string& name) {
+  return name == "verlet" ? IntegratorKind::verlet : IntegratorKind::gear;
+}
+
+}  // namespace
+
+void add_contact_command(CLI::App& app) {
+  auto options = std::make_shared<ContactOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "contact", "Run one isolated collision and print restitution, contact time, largest overlap "
+                 "and the recommended time step");
+  CollisionSetup& s = options->setup;
+  cmd->add_option("--radius-a", s.radius_a, "radius of grain a [m]")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--radius-b", s.radius_b, "radius of grain b [m]")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--speed", s.speed, "approach speed [m/s]")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--density", s.density, "grain density [kg/m^3]")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_flag("--wall", s.wall, "grain a hits the bottom wall instead of grain b");
+  cmd->add_option("--modulus", options->material.modulus,
+                  "modulus 𝒴 [Pa] (default: paper value, 1e7 grain, 4e7 wall)")->check(CLI::PositiveNumber);
+  cmd->add_option("--gamma-n", options->material.gamma_n, "normal damping [1/s] (default 2500, wall 1e4)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--gamma-s", options->material.gamma_s, "shear damping [1/s] (default 1000, wall 4e3)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--wall-radius", s.scene.container.wall_radius, "radius of the smeared wall grains [m]")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--dt", options->time_step, "time step [s] (default: contact time / 2000)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--integrator", options->integrator, "gear or verlet")
+      ->check(CLI::IsMember({"gear", "verlet"}))->capture_default_str();
+  cmd->add_flag("--json", options->json, "print JSON");
+  cmd->callback([options, cmd] {
+    ContactOptions& o = *options;
+    CollisionSetup setup = o.setup;
+    Material& target = setup.wall ? setup.scene.wall : setup.scene.grain;
+    if (cmd->count("--modulus")) target.modulus = o.material.modulus;
+    if (cmd->count("--gamma-n")) target.gamma_n = o.material.gamma_n;
+    if (cmd->count("--gamma-s")) target.gamma_s = o.material.gamma_s;
+    setup.scene.integrator = parse_integrator(o.integrator);
+    const double mass = setup.density * 4.0 / 3.0 * std::numbers::pi;
+    const double ma = mass * std::pow(setup.radius_a, 3), mb = mass * std::pow(setup.radius_b, 3);
+    const double hertz = setup.wall
+        ? hertz_contact_time(target, setup.radius_a, setup.scene.container.wall_radius, ma, INFINITY, setup.speed)
+        : hertz_contact_time(target, setup.radius_a, setup.radius_b, ma, mb, setup.speed);
+    setup.scene.time_step = o.time_step > 0 ? o.time_step : hertz / 2000;
+    const CollisionResult r = collide(setup);
+    const double recommended = r.contact_time / steps_per_contact;
+    if (o.json) {
+      nlohmann::json out{{"restitution", r.restitution},
+                         {"contact_time", r.contact_time},
+                         {"max_overlap", r.max_overlap},
+                         {"separation_restitution", r.separated ? nlohmann::json(r.separation_restitution)
+                                                                : nlohmann::json(nullptr)},
+                         {"recommended_dt", recommended},
+                         {"dt", r.time_step},
+                         {"hertz_contact_time", hertz},
+                         {"steps_per_contact_recommended", steps_per_contact}};
+      std::cout << out.dump(2) << "\n";
+    } else {
+      std::cout << "restitution            " << r.restitution << "  (normal force first vanishes)\n"
+                << "restitution at release " << (r.separated ? std::to_string(r.separation_restitution)
+                                                             : std::string("never separates")) << "\n"
+                << "contact time           " << r.contact_time << " s\n"
+                << "largest overlap        " << r.max_overlap << " m\n"
+                << "recommended dt         " << recommended << " s  (contact time / "
+                << steps_per_contact << ")\n"
+                << "measured with dt       " << r.time_step << " s\n";
+    }
+  });
+}
+
+namespace {
+
+struct BenchOptions {
+  int grains = 1000;
+  std::int64_t steps = 20000;
+  std::vector<int> threads{1};
+  double settle_time = 0.3;
+  bool json = false;
+  std::string integrator = "gear";
+};
+
+Scene bench_scene(const BenchOptions& o) {
+  Scene scene;
+  scene.bed.grain_count = o.grains;
+  scene.container.radius = 0.01 * std::sqrt(o.grains / 1000.0);
+  scene.bed.settle_time = o.settle_time;
+  scene.vibration = {2e-3, 30};
+  scene.integrator = parse_integrator(o.integrator);
+  return scene;
+}
+
+}  // namespace
+
+void add_bench_command(CLI::App& app) {
+  auto options = std::make_shared<BenchOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "bench", "Shake the settled paper scene (f = 30 Hz, A = 2 mm, dt = 5 us) and print particle-steps per second");
+  cmd->add_option("--grains", options->grains, "small grains (cylinder widened to keep the bed height)")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--steps", options->steps, "shaking steps to time")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--threads", options->threads, "OpenMP thread counts to compare, e.g. 1,2")
+      ->delimiter(',')->check(CLI::PositiveNumber);
+  cmd->add_option("--settle-time", options->settle_time, "upper bound on settling before timing [s]")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--integrator", options->integrator, "gear or verlet")
+      ->check(CLI::IsMember({"gear", "verlet"}))->capture_default_str();
+  cmd->add_flag("--json", options->json, "print JSON");
+  cmd->callback([options] {
+    const BenchOptions& o = *options;
+    const Scene scene = bench_scene(o);
+    const auto settle_start = std::chrono::steady_clock::now();
+    const SettledBed bed = settle(scene);
+    const double settle_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - settle_start).count();
+    nlohmann::json runs = nlohmann::json::array();
+    double first_rate = 0;
+    for (int threads : o.threads) {
+      omp_set_num_threads(threads);
+      Simulation sim(scene, bed.particles);
+      const long builds_before = sim.neighbors().builds();
+      const auto start = std::chrono::steady_clock::now();
+      sim.advance(o.steps);
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double rate = double(sim.particles().size()) * double(o.steps) / seconds;
+      if (first_rate == 0) first_rate = rate;
+      runs.push_back({{"threads", threads},
+                      {"seconds", seconds},
+                      {"particle_steps_per_second", rate},
+                      {"speedup", rate / first_rate},
+                      {"steps_per_neighbor_build", double(o.steps) / double(sim.neighbors().builds() - builds_before)}});
+    }
+    nlohmann::json out{{"grains", o.grains},
+                       {"particles", bed.particles.size()},
+                       {"steps", o.steps},
+                       {"integrator", o.integrator},
+                       {"settle_seconds", settle_seconds},
+                       {"settle_time", bed.time},
+                       {"settled", bed.quiet},
+                       {"runs", runs}};
+    if (o.json) {
+      std::cout << out.dump(2) << "\n";
+    } else {
+      std::cout << "segsweep bench: " << bed.particles.size() << " particles, " << o.steps << " steps, "
+                << o.integrator << "; settled in " << bed.time << " s simulated (" << settle_seconds
+                << " s wall)\n";
+      for (const auto& run : runs)
+        std::cout << "  threads " << run["threads"] << ": " << run["particle_steps_per_second"].get<double>()
+                  << " particle-steps/s  (x" << run["speedup"].get<double>() << ")\n";
+    }
+  });
+}
+
+}  // namespace segsweep::cli

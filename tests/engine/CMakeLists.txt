@@ -1,0 +1,1 @@
+# engine suites: segsweep_test(<name> <files>)

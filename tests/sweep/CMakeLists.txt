@@ -1,0 +1,1 @@
+# sweep suites: segsweep_test(<name> <files>)
