@@ -4,6 +4,7 @@ add_library(segsweep_engine
   Observables.cpp
   Particles.cpp
   Settling.cpp
-  Simulation.cpp)
+  Simulation.cpp
+  Stability.cpp)
 target_include_directories(segsweep_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(segsweep_engine PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
