@@ -16,25 +16,25 @@ namespace segsweep::contact {
 using Vec3 = Eigen::Vector3d;
 
 // Hertz prefactor Y for inverse radii; a wall grain enters with its own radius.
-inline double hertz_stiffness(double modulus, double inv_radius_i, double inv_radius_j) {
+[[gnu::always_inline]] inline double hertz_stiffness(double modulus, double inv_radius_i, double inv_radius_j) {
   return modulus / std::sqrt(inv_radius_i + inv_radius_j);
 }
 
-inline double reduced_mass(double inv_mass_i, double inv_mass_j) {
+[[gnu::always_inline]] inline double reduced_mass(double inv_mass_i, double inv_mass_j) {
   return 1.0 / (inv_mass_i + inv_mass_j);
 }
 
 // Scalar normal force along n: elastic Hertz term minus mass-proportional damping.
 // `floor` is −∞ in paper mode and 0 when attractive forces are clamped, so that
 // the choice costs a max, not a branch.
-inline double normal_force(double stiffness, double overlap, double gamma_n, double reduced_mass,
+[[gnu::always_inline]] inline double normal_force(double stiffness, double overlap, double gamma_n, double reduced_mass,
                            double normal_speed, double floor) {
   const double elastic = stiffness * overlap * std::sqrt(overlap);
   return std::max(elastic - gamma_n * reduced_mass * normal_speed, floor);
 }
 
 // Viscous shear capped by Coulomb friction; zero when the surfaces do not slide.
-inline Vec3 shear_force(const Vec3& surface_velocity, double gamma_s, double reduced_mass,
+[[gnu::always_inline]] inline Vec3 shear_force(const Vec3& surface_velocity, double gamma_s, double reduced_mass,
                         double friction, double normal) {
   const double speed = surface_velocity.norm();
   const double magnitude = std::min(gamma_s * reduced_mass * speed, friction * std::abs(normal));
@@ -43,13 +43,8 @@ inline Vec3 shear_force(const Vec3& surface_velocity, double gamma_s, double red
 }
 
 // Tangential part of the relative velocity of the surfaces at the contact.
-inline Vec3 sliding_velocity(const Vec3& relative_velocity, const Vec3& n, double normal_speed) {
+[[gnu::always_inline]] inline Vec3 sliding_velocity(const Vec3& relative_velocity, const Vec3& n, double normal_speed) {
   return relative_velocity - normal_speed * n;
-}
-
-// Torque on a body of radius R whose contact point sits at −R n from its centre.
-inline Vec3 shear_torque(double radius, const Vec3& n, const Vec3& shear) {
-  return -radius * n.cross(shear);
 }
 
 // Duration of an elastic Hertz impact and its largest overlap (Landau-Lifshitz):

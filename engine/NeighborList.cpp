@@ -1,5 +1,7 @@
 #include "NeighborList.h"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -13,7 +15,7 @@ struct NeighborList::Grid {
   std::array<double, 3> origin{};
   std::array<int, 3> count{};
   double cell = 0;
-  double side = 0;         // periodic side in x and y, or 0
+  double side = 0;  // periodic side in x and y, or 0
   double grain_radius_max = 0;
 
   bool periodic(int axis) const { return side > 0 && axis < 2; }
@@ -27,6 +29,22 @@ struct NeighborList::Grid {
   double minimum_image(int axis, double d) const {
     return periodic(axis) ? d - side * std::floor(d / side + 0.5) : d;
   }
+  // Cells within `reach` of `centre` along an axis, each once.
+  std::vector<int> span(int axis, double centre, double reach) const {
+    std::vector<int> cells;
+    if (periodic(axis)) {
+      const int half = int(std::ceil(reach / cell));
+      if (2 * half + 1 >= count[axis]) {
+        for (int c = 0; c < count[axis]; ++c) cells.push_back(c);
+      } else {
+        const int home = index(axis, centre);
+        for (int d = -half; d <= half; ++d) cells.push_back(((home + d) % count[axis] + count[axis]) % count[axis]);
+      }
+    } else {
+      for (int c = index(axis, centre - reach); c <= index(axis, centre + reach); ++c) cells.push_back(c);
+    }
+    return cells;
+  }
 };
 
 void NeighborList::build(const Particles& p, const Vec3Array& r) {
@@ -37,29 +55,32 @@ void NeighborList::build(const Particles& p, const Vec3Array& r) {
   grid.side = side_;
   grid.grain_radius_max = grains ? *std::max_element(p.radius.begin(), p.radius.begin() + grains) : 0;
   grid.cell = 2 * grid.grain_radius_max + skin_;
+  if (side_ > 0) {
+    const int across = int(std::floor(side_ / grid.cell));
+    // Fewer than three cells would visit one neighbour cell twice.
+    if (across < 3)
+      throw std::invalid_argument("periodic side " + std::to_string(side_) +
+                                  " m must span at least three neighbour cells (" +
+                                  std::to_string(3 * grid.cell) + " m)");
+    grid.cell = side_ / across;
+  }
   const std::array<const std::vector<double>*, 3> axes{&r.x, &r.y, &r.z};
   long cells_so_far = 1;
   for (int a = 0; a < 3; ++a) {
     if (grid.periodic(a)) {
-      grid.count[a] = int(std::floor(side_ / grid.cell));
-      // Fewer than three cells would visit one neighbour cell twice.
-      if (grid.count[a] < 3)
-        throw std::invalid_argument("periodic side " + std::to_string(side_) +
-                                    " m must be at least three neighbour cells (" +
-                                    std::to_string(3 * grid.cell) + " m)");
+      grid.count[a] = int(std::lround(side_ / grid.cell));
       grid.origin[a] = -0.5 * side_;
     } else {
-      const auto [lo, hi] = grains ? std::minmax_element(axes[a]->begin(), axes[a]->begin() + grains)
-                                   : std::minmax_element(axes[a]->begin(), axes[a]->end());
+      const auto last = grains ? axes[a]->begin() + grains : axes[a]->end();
+      const auto [lo, hi] = std::minmax_element(axes[a]->begin(), last);
       grid.origin[a] = n ? *lo : 0;
       const double extent = n ? *hi - *lo : 0;
       // Bound the grid's memory when a few grains fly far from the bed.
       const long budget = std::max<long>(1, (16L * n + 1000) / cells_so_far);
-      grid.count[a] = int(std::min<long>(std::min<long>(long(extent / grid.cell) + 1, 1024), budget));
+      grid.count[a] = int(std::min<long>({long(extent / grid.cell) + 1, 1024L, budget}));
     }
     cells_so_far *= grid.count[a];
   }
-  if (grid.side > 0) grid.cell = std::max(grid.cell, side_ / grid.count[0]);
 
   // Small grains into cells by counting sort: within a cell, index order.
   const int cells = grid.count[0] * grid.count[1] * grid.count[2];
@@ -77,63 +98,72 @@ void NeighborList::build(const Particles& p, const Vec3Array& r) {
   }
 
   scan_intruders(p, r, grid);
-  offsets_.assign(n + 1, 0);
-  scan_grains<false>(p, r, grid);
-  for (int k = grains; k < n; ++k) offsets_[k + 1] = int(intruder_partners_[k - grains].size());
-  std::partial_sum(offsets_.begin(), offsets_.end(), offsets_.begin());
-  neighbors_.resize(offsets_[n]);
-  scan_grains<true>(p, r, grid);
-  for (int k = grains; k < n; ++k)
-    std::copy(intruder_partners_[k - grains].begin(), intruder_partners_[k - grains].end(),
-              neighbors_.begin() + offsets_[k]);
+  scan_grains(p, r, grid);
+  std::copy(intruder_partners_.begin(), intruder_partners_.end(), partners_.begin() + offsets_[grains]);
+  index_reverse(n);
 
   reference_ = r;
   ++builds_;
 }
 
-// Small grains scan the 27 cells around their own. The first pass counts, the
-// second fills the lists in place: no shared buffers, any thread count.
-template <bool Fill>
+// Small grains scan their own cell for partners of higher index and the 13
+// cells of the forward half shell for all partners, so each pair is found once,
+// by its owner. Threads fill their own static blocks, then copy them in
+// block order: the lists do not depend on the thread count.
 void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Grid& grid) {
   const int grains = int(p.grain_count);
-#pragma omp parallel for schedule(static)
-  for (int i = 0; i < grains; ++i) {
-    const int ix = grid.index(0, r.x[i]), iy = grid.index(1, r.y[i]), iz = grid.index(2, r.z[i]);
-    int count = 0;
-    int* out = Fill ? neighbors_.data() + offsets_[i] : nullptr;
-    for (int dz = -1; dz <= 1; ++dz) {
-      const int cz = iz + dz;
-      if (cz < 0 || cz >= grid.count[2]) continue;
-      for (int dy = -1; dy <= 1; ++dy) {
-        int cy = iy + dy;
-        if (grid.periodic(1)) cy = (cy + grid.count[1]) % grid.count[1];
-        else if (cy < 0 || cy >= grid.count[1]) continue;
-        for (int dx = -1; dx <= 1; ++dx) {
-          int cx = ix + dx;
-          if (grid.periodic(0)) cx = (cx + grid.count[0]) % grid.count[0];
-          else if (cx < 0 || cx >= grid.count[0]) continue;
-          const int c = grid.flat(cx, cy, cz);
-          for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
-            const int j = cell_items_[k];
-            if (j == i) continue;
-            const double dxj = grid.minimum_image(0, r.x[i] - r.x[j]);
-            const double dyj = grid.minimum_image(1, r.y[i] - r.y[j]);
-            const double dzj = r.z[i] - r.z[j];
-            const double reach = p.radius[i] + p.radius[j] + skin_;
-            if (dxj * dxj + dyj * dyj + dzj * dzj < reach * reach) {
-              if constexpr (Fill) out[count] = j;
-              ++count;
-            }
-          }
+  const int n = int(p.size());
+  static constexpr int forward[14][3] = {{0, 0, 0},  {1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},
+                                         {-1, -1, 1}, {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},
+                                         {1, 0, 1},  {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
+  offsets_.assign(n + 1, 0);
+#pragma omp parallel
+  {
+    const int t = omp_get_thread_num(), threads = omp_get_num_threads();
+#pragma omp single
+    block_partners_.resize(threads);
+    std::vector<int>& found = block_partners_[t];
+    found.clear();
+    const int begin = int(std::int64_t(grains) * t / threads);
+    const int end = int(std::int64_t(grains) * (t + 1) / threads);
+    for (int i = begin; i < end; ++i) {
+      const std::size_t first = found.size();
+      const int home[3] = {grid.index(0, r.x[i]), grid.index(1, r.y[i]), grid.index(2, r.z[i])};
+      for (const auto& step : forward) {
+        int c[3];
+        bool inside = true;
+        for (int a = 0; a < 3; ++a) {
+          c[a] = home[a] + step[a];
+          if (grid.periodic(a)) c[a] = (c[a] + grid.count[a]) % grid.count[a];
+          else inside = inside && c[a] >= 0 && c[a] < grid.count[a];
+        }
+        if (!inside) continue;
+        const int cell = grid.flat(c[0], c[1], c[2]);
+        const bool own = step[0] == 0 && step[1] == 0 && step[2] == 0;
+        for (int k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
+          const int j = cell_items_[k];
+          if (own && j <= i) continue;
+          const double dx = grid.minimum_image(0, r.x[i] - r.x[j]);
+          const double dy = grid.minimum_image(1, r.y[i] - r.y[j]);
+          const double dz = r.z[i] - r.z[j];
+          const double reach = p.radius[i] + p.radius[j] + skin_;
+          if (dx * dx + dy * dy + dz * dz < reach * reach) found.push_back(j);
         }
       }
+      found.insert(found.end(), grain_intruders_.begin() + grain_intruder_offsets_[i],
+                   grain_intruders_.begin() + grain_intruder_offsets_[i + 1]);
+      std::sort(found.begin() + long(first), found.end());
+      offsets_[i + 1] = int(found.size() - first);
     }
-    for (int k = grain_intruder_offsets_[i]; k < grain_intruder_offsets_[i + 1]; ++k) {
-      if constexpr (Fill) out[count] = grain_intruders_[k];
-      ++count;
+#pragma omp barrier
+#pragma omp single
+    {
+      for (int k = grains; k < n; ++k)
+        offsets_[k + 1] = intruder_offsets_[k - grains + 1] - intruder_offsets_[k - grains];
+      std::partial_sum(offsets_.begin(), offsets_.end(), offsets_.begin());
+      partners_.resize(offsets_[n]);
     }
-    if constexpr (Fill) std::sort(out, out + count);
-    else offsets_[i + 1] = count;
+    std::copy(found.begin(), found.end(), partners_.begin() + offsets_[begin]);
   }
 }
 
@@ -142,53 +172,30 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
 void NeighborList::scan_intruders(const Particles& p, const Vec3Array& r, const Grid& grid) {
   const int n = int(p.size());
   const int grains = int(p.grain_count);
-  intruder_partners_.assign(n - grains, {});
+  auto close = [&](int i, int j) {
+    const double dx = grid.minimum_image(0, r.x[i] - r.x[j]);
+    const double dy = grid.minimum_image(1, r.y[i] - r.y[j]);
+    const double dz = r.z[i] - r.z[j];
+    const double cut = p.radius[i] + p.radius[j] + skin_;
+    return dx * dx + dy * dy + dz * dz < cut * cut;
+  };
   std::vector<std::pair<int, int>> grain_intruder_pairs;
+  intruder_offsets_.assign(n - grains + 1, 0);
+  intruder_partners_.clear();
   for (int big = grains; big < n; ++big) {
-    std::vector<int>& partners = intruder_partners_[big - grains];
     const double reach = p.radius[big] + grid.grain_radius_max + skin_;
-    const std::array<double, 3> centre{r.x[big], r.y[big], r.z[big]};
-    std::array<std::vector<int>, 3> ranges;
-    for (int a = 0; a < 3; ++a) {
-      const int cells = grid.count[a];
-      if (grid.periodic(a)) {
-        const int span = int(std::ceil(reach / grid.cell));
-        const int home = grid.index(a, centre[a]);
-        if (2 * span + 1 >= cells) {
-          for (int c = 0; c < cells; ++c) ranges[a].push_back(c);
-        } else {
-          for (int d = -span; d <= span; ++d) ranges[a].push_back(((home + d) % cells + cells) % cells);
-        }
-      } else {
-        for (int c = grid.index(a, centre[a] - reach); c <= grid.index(a, centre[a] + reach); ++c)
-          ranges[a].push_back(c);
-      }
-    }
-    for (int cz : ranges[2])
-      for (int cy : ranges[1])
-        for (int cx : ranges[0]) {
+    const std::vector<int> xs = grid.span(0, r.x[big], reach), ys = grid.span(1, r.y[big], reach),
+                           zs = grid.span(2, r.z[big], reach);
+    for (int cz : zs)
+      for (int cy : ys)
+        for (int cx : xs) {
           const int c = grid.flat(cx, cy, cz);
-          for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
-            const int j = cell_items_[k];
-            const double dx = grid.minimum_image(0, r.x[big] - r.x[j]);
-            const double dy = grid.minimum_image(1, r.y[big] - r.y[j]);
-            const double dz = r.z[big] - r.z[j];
-            const double cut = p.radius[big] + p.radius[j] + skin_;
-            if (dx * dx + dy * dy + dz * dz < cut * cut) {
-              partners.push_back(j);
-              grain_intruder_pairs.emplace_back(j, big);
-            }
-          }
+          for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k)
+            if (close(big, cell_items_[k])) grain_intruder_pairs.emplace_back(cell_items_[k], big);
         }
-    for (int other = grains; other < n; ++other) {
-      if (other == big) continue;
-      const double dx = grid.minimum_image(0, r.x[big] - r.x[other]);
-      const double dy = grid.minimum_image(1, r.y[big] - r.y[other]);
-      const double dz = r.z[big] - r.z[other];
-      const double cut = p.radius[big] + p.radius[other] + skin_;
-      if (dx * dx + dy * dy + dz * dz < cut * cut) partners.push_back(other);
-    }
-    std::sort(partners.begin(), partners.end());
+    for (int other = big + 1; other < n; ++other)
+      if (close(big, other)) intruder_partners_.push_back(other);
+    intruder_offsets_[big - grains + 1] = int(intruder_partners_.size());
   }
   std::sort(grain_intruder_pairs.begin(), grain_intruder_pairs.end());
   grain_intruder_offsets_.assign(grains + 1, 0);
@@ -199,6 +206,17 @@ void NeighborList::scan_intruders(const Particles& p, const Vec3Array& r, const 
   }
   std::partial_sum(grain_intruder_offsets_.begin(), grain_intruder_offsets_.end(),
                    grain_intruder_offsets_.begin());
+}
+
+// Pairs are stored by ascending owner, so filling by pair index lists each
+// particle's reverse pairs by ascending owner too.
+void NeighborList::index_reverse(int n) {
+  reverse_offsets_.assign(n + 1, 0);
+  for (int j : partners_) ++reverse_offsets_[j + 1];
+  std::partial_sum(reverse_offsets_.begin(), reverse_offsets_.end(), reverse_offsets_.begin());
+  reverse_pairs_.resize(partners_.size());
+  std::vector<int> fill(reverse_offsets_.begin(), reverse_offsets_.end() - 1);
+  for (int pair = 0; pair < int(partners_.size()); ++pair) reverse_pairs_[fill[partners_[pair]]++] = pair;
 }
 
 }  // namespace segsweep

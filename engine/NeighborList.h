@@ -3,9 +3,10 @@
 // Intruders, however large, stay out of the grid: each one scans the cells its
 // reach covers, so the cells (and the cost per step) do not grow with R_big.
 //
-// Lists are full (each pair appears in both particles' lists) and sorted by
-// neighbour index: each particle sums its own forces in index order, so the
-// sums do not depend on the thread count and need no atomics.
+// Lists are half lists: each pair is listed once, under its owner, in
+// ascending partner order; reverse lists give, for each particle, the pairs in
+// which it is the partner, in ascending owner order. A particle's force is then gathered
+// in one fixed order from its pairs, whatever the thread count, without atomics.
 
 #include <vector>
 
@@ -24,8 +25,11 @@ class NeighborList {
   // The lists hold until some particle has moved half the skin from reference().
   double rebuild_displacement2() const { return 0.25 * skin_ * skin_; }
 
+  std::size_t pair_count() const { return partners_.size(); }
   const std::vector<int>& offsets() const { return offsets_; }
-  const std::vector<int>& neighbors() const { return neighbors_; }
+  const std::vector<int>& partners() const { return partners_; }
+  const std::vector<int>& reverse_offsets() const { return reverse_offsets_; }
+  const std::vector<int>& reverse_pairs() const { return reverse_pairs_; }
   // Positions at the last build; part of the state, since they decide the next rebuild.
   const Vec3Array& reference() const { return reference_; }
   long builds() const { return builds_; }
@@ -33,15 +37,18 @@ class NeighborList {
  private:
   struct Grid;
   void scan_intruders(const Particles& particles, const Vec3Array& at, const Grid& grid);
-  template <bool Fill>
   void scan_grains(const Particles& particles, const Vec3Array& at, const Grid& grid);
 
+  void index_reverse(int particle_count);
+
   double skin_, side_;
-  std::vector<int> offsets_, neighbors_;
+  std::vector<int> offsets_, partners_, reverse_offsets_, reverse_pairs_;
   std::vector<int> cell_start_, cell_items_, cell_of_;
-  // Intruder partners of each small grain (CSR) and each intruder's partners.
+  std::vector<std::vector<int>> block_partners_;  // per thread, reused across builds
+  // Intruder partners of each small grain, and of each intruder the intruders
+  // of higher index (both CSR).
   std::vector<int> grain_intruder_offsets_, grain_intruders_;
-  std::vector<std::vector<int>> intruder_partners_;
+  std::vector<int> intruder_offsets_, intruder_partners_;
   Vec3Array reference_;
   long builds_ = 0;
 };

@@ -27,7 +27,7 @@ double largest_overlap(const Simulation& sim) {
   const Particles& p = sim.particles();
   const Scene& scene = sim.scene();
   const auto& offsets = sim.neighbors().offsets();
-  const auto& neighbors = sim.neighbors().neighbors();
+  const auto& neighbors = sim.neighbors().partners();
   const bool periodic = sim.effects().periodic_sides;
   const double side = scene.container.side;
   const double floor = sim.wall().z;

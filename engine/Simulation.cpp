@@ -1,12 +1,13 @@
 #include "Simulation.h"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <utility>
 
-#include "ForceLoop.h"
 #include "GearIntegrator.h"
 #include "VerletIntegrator.h"
 
@@ -99,6 +100,7 @@ Simulation::Simulation(const Scene& scene, SimulationState state)
     throw std::invalid_argument("saved state does not match the scene's integrator and effects");
   prepare_arrays();
   neighbors_.build(particles_, state.neighbor_reference);
+  pairs_.prepare(particles_, neighbors_, force_parameters_, effects_.rotation);
 }
 
 void Simulation::prepare_arrays() {
@@ -107,6 +109,14 @@ void Simulation::prepare_arrays() {
   for (std::size_t i = 0; i < n; ++i) inv_radius_[i] = 1.0 / particles_.radius[i];
   acceleration_.resize(n);
   if (effects_.rotation) angular_acceleration_.resize(n);
+  force_parameters_ = {scene_.grain,
+                       scene_.wall,
+                       1.0 / scene_.container.wall_radius,
+                       scene_.container.radius,
+                       scene_.container.side,
+                       scene_.gravity,
+                       scene_.clamp_attractive_normal ? 0.0 : -std::numeric_limits<double>::infinity(),
+                       inv_radius_.data()};
 }
 
 WallMotion Simulation::wall() const {
@@ -123,28 +133,21 @@ void Simulation::rebuild_neighbors() {
     wrap(particles_.position.y);
   }
   neighbors_.build(particles_, particles_.position);
+  pairs_.prepare(particles_, neighbors_, force_parameters_, effects_.rotation);
 }
 
 template <class E>
 void Simulation::accelerate(double at_time) {
-  const ForceParameters k{scene_.grain,
-                          scene_.wall,
-                          1.0 / scene_.container.wall_radius,
-                          scene_.container.radius,
-                          scene_.container.side,
-                          scene_.gravity,
-                          scene_.clamp_attractive_normal ? 0.0
-                                                         : -std::numeric_limits<double>::infinity(),
-                          inv_radius_.data()};
   compute_accelerations<E::gravity, E::rotation, E::grain_friction, E::wall_friction,
                         E::lateral_wall, E::periodic_sides>(
-      particles_, neighbors_, k, WallMotion::at<E::vibration>(scene_.vibration, at_time),
-      acceleration_, angular_acceleration_);
+      particles_, neighbors_, force_parameters_, pairs_,
+      WallMotion::at<E::vibration>(scene_.vibration, at_time), acceleration_, angular_acceleration_);
 }
 
-// Two parallel regions a step: the force loop, then the corrector fused with
+// Two parallel regions a step: the force passes, then the corrector fused with
 // the next step's predictor and the largest displacement since the last
 // neighbour build (max is exact, so the rebuild schedule ignores thread count).
+// Each thread integrates the same static block of particles every time.
 template <class Integrator, class E>
 void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   if (steps <= 0) return;
@@ -155,16 +158,27 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   const double* const angular[3] = {angular_acceleration_.x.data(), angular_acceleration_.y.data(),
                                     angular_acceleration_.z.data()};
   const double limit = neighbors_.rebuild_displacement2();
-  auto moved2 = [&](int i) {
+  auto moved2 = [&](int begin, int end) {
     const Vec3Array& ref = neighbors_.reference();
-    const double dx = q.x[0][i] - ref.x[i], dy = q.x[1][i] - ref.y[i], dz = q.x[2][i] - ref.z[i];
-    return dx * dx + dy * dy + dz * dz;
+    const Vec3Array& r = particles_.position;
+    double worst = 0;
+    for (int i = begin; i < end; ++i) {
+      const double dx = r.x[i] - ref.x[i], dy = r.y[i] - ref.y[i], dz = r.z[i] - ref.z[i];
+      worst = std::max(worst, dx * dx + dy * dy + dz * dz);
+    }
+    return worst;
+  };
+  auto block = [n](int& begin, int& end) {
+    const int t = omp_get_thread_num(), threads = omp_get_num_threads();
+    begin = int(std::int64_t(n) * t / threads), end = int(std::int64_t(n) * (t + 1) / threads);
   };
   double worst = 0;
-#pragma omp parallel for schedule(static) reduction(max : worst)
-  for (int i = 0; i < n; ++i) {
-    integrator.template predict<E::rotation>(q, i);
-    worst = std::max(worst, moved2(i));
+#pragma omp parallel reduction(max : worst)
+  {
+    int begin, end;
+    block(begin, end);
+    integrator.template predict<E::rotation>(q, begin, end);
+    worst = moved2(begin, end);
   }
   for (std::int64_t s = 0; s < steps; ++s) {
     if (worst > limit) rebuild_neighbors();
@@ -172,12 +186,15 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
     ++step_;
     const bool last = s + 1 == steps;
     worst = 0;
-#pragma omp parallel for schedule(static) reduction(max : worst)
-    for (int i = 0; i < n; ++i) {
-      integrator.template correct<E::rotation>(q, i, acceleration, angular);
-      if (!last) {
-        integrator.template predict<E::rotation>(q, i);
-        worst = std::max(worst, moved2(i));
+#pragma omp parallel reduction(max : worst)
+    {
+      int begin, end;
+      block(begin, end);
+      if (last) {
+        integrator.template correct<E::rotation, false>(q, begin, end, acceleration, angular);
+      } else {
+        integrator.template correct<E::rotation, true>(q, begin, end, acceleration, angular);
+        worst = moved2(begin, end);
       }
     }
   }

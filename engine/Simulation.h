@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "Effects.h"
+#include "ForceLoop.h"
 #include "NeighborList.h"
 #include "Particles.h"
 #include "Scene.h"
@@ -54,6 +55,8 @@ class Simulation {
   Particles particles_;
   NeighborList neighbors_;
   std::vector<double> inv_radius_;
+  ForceParameters force_parameters_;
+  PairData pairs_;
   Vec3Array acceleration_, angular_acceleration_;
   std::int64_t step_ = 0;
 };

@@ -2,6 +2,8 @@
 // Velocity Verlet, the baseline of LAMMPS, LIGGGHTS and MercuryDPM. The
 // velocity-dependent forces see the half-step velocity, as in those codes.
 
+#include <algorithm>
+
 #include "Particles.h"
 
 namespace segsweep {
@@ -30,32 +32,43 @@ class VerletIntegrator {
 
   // Half kick and drift: velocities to t + dt/2, positions to t + dt.
   template <bool Rotation>
-  void predict(const View& q, int i) const {
+  void predict(const View& q, int begin, int end) const {
     for (int d = 0; d < 3; ++d) {
-      q.v[d][i] += half_ * q.a[d][i];
-      q.x[d][i] += dt_ * q.v[d][i];
+      double* __restrict x = q.x[d];
+      double* __restrict v = q.v[d];
+      const double* __restrict a = q.a[d];
+      for (int i = begin; i < end; ++i) {
+        v[i] += half_ * a[i];
+        x[i] += dt_ * v[i];
+      }
     }
     if constexpr (Rotation)
-      for (int d = 0; d < 3; ++d) q.w[d][i] += half_ * q.w1[d][i];
+      for (int d = 0; d < 3; ++d) kick(q.w[d], q.w1[d], begin, end);
   }
 
-  // Second half kick with the new accelerations.
-  template <bool Rotation>
-  void correct(const View& q, int i, const double* const (&acceleration)[3],
+  // Second half kick with the new accelerations; with Predict, also the next
+  // step's half kick and drift.
+  template <bool Rotation, bool Predict>
+  void correct(const View& q, int begin, int end, const double* const (&acceleration)[3],
                const double* const (&angular)[3]) const {
     for (int d = 0; d < 3; ++d) {
-      q.a[d][i] = acceleration[d][i];
-      q.v[d][i] += half_ * acceleration[d][i];
+      std::copy(acceleration[d] + begin, acceleration[d] + end, q.a[d] + begin);
+      kick(q.v[d], acceleration[d], begin, end);
     }
     if constexpr (Rotation) {
       for (int d = 0; d < 3; ++d) {
-        q.w1[d][i] = angular[d][i];
-        q.w[d][i] += half_ * angular[d][i];
+        std::copy(angular[d] + begin, angular[d] + end, q.w1[d] + begin);
+        kick(q.w[d], angular[d], begin, end);
       }
     }
+    if constexpr (Predict) predict<Rotation>(q, begin, end);
   }
 
  private:
+  void kick(double* __restrict v, const double* __restrict a, int begin, int end) const {
+    for (int i = begin; i < end; ++i) v[i] += half_ * a[i];
+  }
+
   double dt_, half_;
 };
 
