@@ -4,11 +4,13 @@
 #include <iostream>
 
 #include "DiagnosticCommands.h"
+#include "SweepCommands.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"segsweep: granular segregation sweeps (Brazil-nut and whale effects) on the model of "
                "Gallas, Herrmann, Poeschel & Sokolowski (1996)"};
   app.require_subcommand(1);
+  segsweep::cli::add_sweep_commands(app);
   segsweep::cli::add_contact_command(app);
   segsweep::cli::add_bench_command(app);
   try {
