@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -104,6 +105,7 @@ struct BenchOptions {
   std::int64_t steps = 20000;
   std::vector<int> threads{1};
   double settle_time = 0.3;
+  double skin = Scene{}.skin;
   bool json = false;
   std::string integrator = "gear";
 };
@@ -115,6 +117,7 @@ Scene bench_scene(const BenchOptions& o) {
   scene.bed.settle_time = o.settle_time;
   scene.vibration = {2e-3, 30};
   scene.integrator = parse_integrator(o.integrator);
+  scene.skin = o.skin;
   return scene;
 }
 
@@ -133,6 +136,7 @@ void add_bench_command(CLI::App& app) {
       ->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--integrator", options->integrator, "gear or verlet")
       ->check(CLI::IsMember({"gear", "verlet"}))->capture_default_str();
+  cmd->add_option("--skin", options->skin, "neighbour-list skin [m]")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_flag("--json", options->json, "print JSON");
   cmd->callback([options] {
     const BenchOptions& o = *options;
@@ -148,13 +152,18 @@ void add_bench_command(CLI::App& app) {
       Simulation sim(scene, bed.particles);
       const long builds_before = sim.neighbors().builds();
       const auto start = std::chrono::steady_clock::now();
+      const std::clock_t cpu_start = std::clock();
       sim.advance(o.steps);
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      const double rate = double(sim.particles().size()) * double(o.steps) / seconds;
+      const double cpu_seconds = double(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+      const double particle_steps = double(sim.particles().size()) * double(o.steps);
+      const double rate = particle_steps / seconds;
       if (first_rate == 0) first_rate = rate;
       runs.push_back({{"threads", threads},
                       {"seconds", seconds},
                       {"particle_steps_per_second", rate},
+                      // CPU time per particle-step: robust to other load on a shared machine.
+                      {"cpu_ns_per_particle_step", 1e9 * cpu_seconds / particle_steps},
                       {"speedup", rate / first_rate},
                       {"steps_per_neighbor_build", double(o.steps) / double(sim.neighbors().builds() - builds_before)}});
     }
@@ -174,7 +183,8 @@ void add_bench_command(CLI::App& app) {
                 << " s wall)\n";
       for (const auto& run : runs)
         std::cout << "  threads " << run["threads"] << ": " << run["particle_steps_per_second"].get<double>()
-                  << " particle-steps/s  (x" << run["speedup"].get<double>() << ")\n";
+                  << " particle-steps/s  (x" << run["speedup"].get<double>() << "), "
+                  << run["cpu_ns_per_particle_step"].get<double>() << " CPU ns per particle-step\n";
     }
   });
 }

@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "FileLock.h"
+#include "HealthCheck.h"
 #include "JobFile.h"
 #include "Observables.h"
 #include "Settling.h"
@@ -104,6 +105,8 @@ JobReport JobRunner::shake(const Job& job) const {
     sim.advance(steps);
     chunk_steps += steps;
     record.series.push_back(observe(sim));
+    if (const auto breach = check_health(sim, record.series.back()))
+      throw std::runtime_error("unstable, stopped; the last good checkpoint is kept: " + *breach);
     const bool stopping = stop_.load();
     if (sim.step() % per_checkpoint == 0 || stopping) checkpoint(false);
     const double seconds = std::chrono::duration<double>(Clock::now() - chunk_start).count();
