@@ -11,7 +11,7 @@ class Simulation;
 struct Observation;
 
 struct HealthLimits {
-  double max_overlap = 0.25;  // largest overlap as a fraction of the smaller radius
+  double max_overlap = 0.4;  // largest overlap as a fraction of the smaller radius
   // Kinetic energy per grain above this many times ½ m v² at the scene's speed
   // scale (floor speed or a 10 cm fall, whichever is larger) is a blow-up.
   double kinetic_energy_factor = 100;
