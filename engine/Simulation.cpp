@@ -57,19 +57,20 @@ Simulation::Simulation(const Scene& scene, Particles particles)
   check_sizes(particles_);
   effects_.intruder = particles_.size() > particles_.grain_count;
   const std::size_t n = particles_.size();
-  const bool fresh =
-      int(particles_.position_derivatives.size()) != position_derivative_count(scene_.integrator);
-  if (fresh) particles_.position_derivatives.assign(position_derivative_count(scene_.integrator), {});
-  for (auto& d : particles_.position_derivatives) d.resize(fresh ? n : d.size());
-  if (effects_.rotation) {
-    const bool fresh_omega =
-        int(particles_.omega_derivatives.size()) != omega_derivative_count(scene_.integrator);
-    if (particles_.omega.size() != n) particles_.omega.resize(n);
-    if (fresh_omega) {
-      particles_.omega_derivatives.assign(omega_derivative_count(scene_.integrator), {});
+  const int translation_count = position_derivative_count(scene_.integrator);
+  const int rotation_count = omega_derivative_count(scene_.integrator);
+  const bool fresh = int(particles_.position_derivatives.size()) != translation_count ||
+                     (effects_.rotation && int(particles_.omega_derivatives.size()) != rotation_count);
+  if (fresh) {
+    particles_.position_derivatives.assign(translation_count, {});
+    for (auto& d : particles_.position_derivatives) d.resize(n);
+    if (effects_.rotation) {
+      if (particles_.omega.size() != n) particles_.omega.resize(n);
+      particles_.omega_derivatives.assign(rotation_count, {});
       for (auto& d : particles_.omega_derivatives) d.resize(n);
     }
-  } else {
+  }
+  if (!effects_.rotation) {
     particles_.omega = {};
     particles_.omega_derivatives.clear();
   }

@@ -106,6 +106,8 @@ struct BenchOptions {
   std::vector<int> threads{1};
   double settle_time = 0.3;
   double skin = Scene{}.skin;
+  double intruder_radius = Intruder{}.radius;
+  int intruders = 1;
   bool json = false;
   std::string integrator = "gear";
 };
@@ -118,6 +120,7 @@ Scene bench_scene(const BenchOptions& o) {
   scene.vibration = {2e-3, 30};
   scene.integrator = parse_integrator(o.integrator);
   scene.skin = o.skin;
+  scene.bed.intruders.assign(o.intruders, Intruder{o.intruder_radius, Intruder{}.density});
   return scene;
 }
 
@@ -136,6 +139,10 @@ void add_bench_command(CLI::App& app) {
       ->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--integrator", options->integrator, "gear or verlet")
       ->check(CLI::IsMember({"gear", "verlet"}))->capture_default_str();
+  cmd->add_option("--intruder-radius", options->intruder_radius, "radius of each intruder [m]")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--intruders", options->intruders, "number of intruders, side by side on the floor")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
   cmd->add_option("--skin", options->skin, "neighbour-list skin [m]")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_flag("--json", options->json, "print JSON");
   cmd->callback([options] {

@@ -11,6 +11,7 @@
 #include "JobFile.h"
 #include "Observables.h"
 #include "Settling.h"
+#include "Snapshots.h"
 #include "Simulation.h"
 
 namespace segsweep {
@@ -62,6 +63,11 @@ JobReport JobRunner::shake(const Job& job) const {
   const double dt = scene.time_step;
   const std::int64_t total = steps_of(job.run.shake_time, dt);
   const std::int64_t per_sample = steps_of(job.run.sample_interval, dt);
+  // Snapshots land on sample steps: their interval is rounded to whole samples.
+  const std::int64_t per_snapshot =
+      job.run.snapshot_interval > 0
+          ? per_sample * std::max<std::int64_t>(1, std::llround(job.run.snapshot_interval / job.run.sample_interval))
+          : 0;
   const std::int64_t per_checkpoint =
       per_sample * std::max<std::int64_t>(1, steps_of(job.run.checkpoint_interval, dt) / per_sample);
 
@@ -90,11 +96,13 @@ JobReport JobRunner::shake(const Job& job) const {
     record.parameters = job.parameters;
     record.code_version = code_version();
     record.series.push_back(observe(sim));
+    if (per_snapshot) write_snapshot(tree_.job_dir(job), sim);
   }
   progress.phase = "shaking";
   auto checkpoint = [&](bool complete) {
     record.checkpoint = sim.state();
     record.complete = complete;
+    if (per_snapshot) write_snapshot_index(tree_.job_dir(job));
     write_job_file(tree_.job_file(job), record);
     write_progress(tree_.progress_file(job), sim.time(), wall());
   };
@@ -107,6 +115,7 @@ JobReport JobRunner::shake(const Job& job) const {
     record.series.push_back(observe(sim));
     if (const auto breach = check_health(sim, record.series.back()))
       throw std::runtime_error("unstable, stopped; the last good checkpoint is kept: " + *breach);
+    if (per_snapshot && sim.step() % per_snapshot == 0) write_snapshot(tree_.job_dir(job), sim);
     const bool stopping = stop_.load();
     if (sim.step() % per_checkpoint == 0 || stopping) checkpoint(false);
     const double seconds = std::chrono::duration<double>(Clock::now() - chunk_start).count();

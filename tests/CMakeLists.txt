@@ -4,7 +4,7 @@ include(GoogleTest)
 function(segsweep_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE segsweep_sweep segsweep_engine GTest::gtest_main)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 endfunction()
 
 add_subdirectory(engine)

@@ -1,3 +1,5 @@
 # sweep suites: segsweep_test(<name> <files>)
 include(jobfile.cmake)
 include(spec.cmake)
+include(snapshots.cmake)
+include(runner.cmake)

@@ -1,0 +1,107 @@
+// DESIGN §3: a job's trajectory is bitwise identical for any OpenMP thread
+// count, and a job resumed from its state ends bitwise identical to one never
+// interrupted.
+
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <cmath>
+#include <map>
+#include <string>
+
+#include "Settling.h"
+#include "Simulation.h"
+#include "TestSupport.h"
+
+namespace segsweep {
+namespace {
+
+using test::first_difference;
+
+struct Case {
+  const char* name;
+  ContainerKind container;
+  IntegratorKind integrator;
+};
+
+// A shaken bed of 250 grains with the 2.5 mm intruder, in a container whose
+// cross-section is scaled to the grain count (1000 grains in the paper's).
+Scene shaken_scene(const Case& c) {
+  Scene scene;
+  scene.container.kind = c.container;
+  scene.container.radius = 0.01 * std::sqrt(0.25);
+  scene.container.side = 0.0177 * std::sqrt(0.25);
+  scene.bed.grain_count = 250;
+  scene.bed.settle_time = 0.08;  // the bed has landed; it need not be quiet
+  scene.integrator = c.integrator;
+  scene.vibration = {2e-3, 40};  // Γ ≈ 12.9: grains fly and collide
+  return scene;
+}
+
+class Determinism : public ::testing::TestWithParam<Case> {
+ protected:
+  static constexpr std::int64_t steps = 2000;
+  void TearDown() override { omp_set_num_threads(2); }
+};
+
+const Particles& landed_bed(const Case& c) {
+  static std::map<std::string, Particles> beds;
+  auto found = beds.find(c.name);
+  if (found == beds.end()) {
+    const int threads = omp_get_max_threads();
+    omp_set_num_threads(1);  // the landed bed is only the starting point
+    found = beds.emplace(c.name, settle(shaken_scene(c)).particles).first;
+    omp_set_num_threads(threads);
+  }
+  return found->second;
+}
+
+TEST_P(Determinism, SameBitsForOneAndTwoThreads) {
+  const Scene scene = shaken_scene(GetParam());
+  const Particles& bed = landed_bed(GetParam());
+  omp_set_num_threads(1);
+  Simulation one(scene, bed);
+  one.advance(steps);
+  omp_set_num_threads(2);
+  ASSERT_EQ(omp_get_max_threads(), 2);
+  Simulation two(scene, bed);
+  two.advance(steps);
+  EXPECT_EQ(first_difference(one.particles(), two.particles()), "");
+  EXPECT_TRUE(one.particles() == two.particles());
+  EXPECT_EQ(one.neighbors().builds(), two.neighbors().builds());
+  // The run was not trivial: the lists were rebuilt and the bed moved.
+  EXPECT_GT(one.neighbors().builds(), 2);
+  EXPECT_NE(one.particles().position.z, bed.position.z);
+}
+
+// Run on one thread: the bits do not depend on the thread count (above), and a
+// second thread's barriers are expensive on a shared machine.
+TEST_P(Determinism, ResumedRunEndsBitwiseEqual) {
+  omp_set_num_threads(1);
+  const Scene scene = shaken_scene(GetParam());
+  const Particles& bed = landed_bed(GetParam());
+  Simulation whole(scene, bed);
+  whole.advance(steps);
+
+  Simulation first(scene, bed);
+  first.advance(steps / 2 + 37);  // an odd split, likely between two rebuilds
+  const long builds_before = first.neighbors().builds();
+  const SimulationState saved = first.state();
+  Simulation resumed(scene, saved);
+  EXPECT_EQ(resumed.step(), first.step());
+  resumed.advance(steps - (steps / 2 + 37));
+  EXPECT_EQ(resumed.step(), whole.step());
+  EXPECT_EQ(first_difference(whole.particles(), resumed.particles()), "");
+  EXPECT_TRUE(whole.particles() == resumed.particles());
+  EXPECT_GT(resumed.neighbors().builds(), 2);  // the second half rebuilt its lists
+  EXPECT_GT(builds_before, 1);
+}
+
+INSTANTIATE_TEST_SUITE_P(Beds, Determinism,
+                         ::testing::Values(Case{"cylinder_gear", ContainerKind::cylinder, IntegratorKind::gear},
+                                           Case{"periodic_verlet", ContainerKind::periodic_box,
+                                                IntegratorKind::verlet}),
+                         [](const auto& info) { return std::string(info.param.name); });
+
+}  // namespace
+}  // namespace segsweep
