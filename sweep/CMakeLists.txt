@@ -3,7 +3,8 @@
 file(GLOB sweep_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(REMOVE_ITEM sweep_sources ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 add_library(segsweep_sweep ${sweep_sources})
-target_compile_definitions(segsweep_sweep PRIVATE SEGSWEEP_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(segsweep_sweep PRIVATE SEGSWEEP_VERSION="${PROJECT_VERSION}"
+                           SEGSWEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(segsweep_sweep PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(segsweep_sweep PUBLIC segsweep_engine nlohmann_json::nlohmann_json CLI11::CLI11
                       ${HDF5_C_LIBRARIES})

@@ -66,6 +66,18 @@ std::pair<int, int> decide(const Scheduling& s, std::size_t pending) {
   return {jobs, threads};
 }
 
+// The plots come from tools/plot.py on Debian's python3 (matplotlib, h5py).
+void plot(const ResultsTree& tree) {
+  const fs::path script = fs::path(SEGSWEEP_SOURCE_DIR) / "tools" / "plot.py";
+  const std::string command = "/usr/bin/python3 " + script.string() + " " + tree.root().string();
+  if (!fs::exists("/usr/bin/python3") || !fs::exists(script)) {
+    std::cerr << "segsweep: plots skipped (needs /usr/bin/python3 and " << script.string() << "): " << command << "\n";
+    return;
+  }
+  if (std::system((command + " >&2").c_str()) != 0)
+    std::cerr << "segsweep: plotting failed; the tables are written. Retry: " << command << "\n";
+}
+
 int run_jobs(const ResultsTree& tree, const Loaded& loaded, const Scheduling& scheduling) {
   FileLock lock(tree.lock_file(), FileLock::Mode::exclusive, false);
   if (!lock.locked())
@@ -115,6 +127,7 @@ int run_jobs(const ResultsTree& tree, const Loaded& loaded, const Scheduling& sc
     return exit_interrupted;
   }
   print_summary(tree, loaded.jobs, std::cout);
+  plot(tree);
   if (failed > 0) {
     std::cerr << "segsweep: " << failed << " job(s) failed; see `segsweep status " << tree.root().string() << "`\n";
     return exit_jobs_failed;
