@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <system_error>
 
+#include "AtomicFile.h"
 #include "Hdf5.h"
 
 namespace segsweep {
@@ -203,16 +204,6 @@ hdf5::File open_for_reading(const fs::path& file) {
 
 // ---- durability ----------------------------------------------------------
 
-// H5Fclose and rename only hand data to the operating system; fsync makes a
-// generation survive a power cut before the next step relies on it.
-void sync_to_disk(const fs::path& path, int flags) {
-  const int fd = ::open(path.c_str(), flags);
-  if (fd < 0) throw fs::filesystem_error("cannot open to sync", path, std::error_code(errno, std::generic_category()));
-  const int result = ::fsync(fd);
-  const int error = errno;
-  ::close(fd);
-  if (result != 0) throw fs::filesystem_error("fsync failed", path, std::error_code(error, std::generic_category()));
-}
 
 fs::path directory_of(const fs::path& file) { return file.has_parent_path() ? file.parent_path() : fs::path("."); }
 

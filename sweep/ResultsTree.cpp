@@ -25,18 +25,6 @@ std::string to_string(JobState state) {
   return "?";
 }
 
-void write_file_atomically(const fs::path& file, const std::string& text) {
-  fs::create_directories(file.parent_path());
-  const fs::path temporary = file.string() + ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    out << text;
-    if (!out.flush()) throw std::runtime_error(temporary.string() + ": cannot write");
-  }
-  const int fd = ::open(temporary.c_str(), O_RDONLY);
-  if (fd >= 0) ::fsync(fd), ::close(fd);
-  fs::rename(temporary, file);
-}
 
 namespace {
 

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "AtomicFile.h"
 #include "Spec.h"
 
 namespace segsweep {
@@ -57,8 +58,5 @@ class ResultsTree {
  private:
   std::filesystem::path root_;
 };
-
-// Writes text to a temporary file and renames it into place.
-void write_file_atomically(const std::filesystem::path& file, const std::string& text);
 
 }  // namespace segsweep

@@ -1,5 +1,6 @@
 #include "Snapshots.h"
 
+
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -11,6 +12,7 @@
 #include <sstream>
 #include <system_error>
 
+#include "AtomicFile.h"
 #include "Hdf5.h"
 #include "ResultsTree.h"
 
@@ -59,14 +61,6 @@ std::vector<double> interleaved(const Vec3Array& a) {
   return out;
 }
 
-void sync_to_disk(const fs::path& path, int flags) {
-  const int fd = ::open(path.c_str(), flags);
-  if (fd < 0) throw fs::filesystem_error("cannot open to sync", path, std::error_code(errno, std::generic_category()));
-  const int result = ::fsync(fd);
-  const int error = errno;
-  ::close(fd);
-  if (result != 0) throw fs::filesystem_error("fsync failed", path, std::error_code(error, std::generic_category()));
-}
 
 // ---- reading ----------------------------------------------------------------
 
@@ -238,9 +232,7 @@ void write_snapshot(const fs::path& job_folder, const Simulation& sim) {
     }
     h5.close(where);
   }
-  sync_to_disk(temporary, O_RDONLY);
-  fs::rename(temporary, file);
-  sync_to_disk(file.parent_path(), O_RDONLY | O_DIRECTORY);
+  commit_file(temporary, file);
 }
 
 SnapshotFrame read_snapshot(const fs::path& frame_file) {

@@ -51,6 +51,19 @@ Loaded load_tree(const ResultsTree& tree) {
   return load(tree.spec_file());
 }
 
+// CLI11 callbacks cannot return an exit code: throw one.
+[[noreturn]] void exit_with(int code) { throw CLI::RuntimeError(code); }
+
+// A spec the user wrote: its problems are printed, each with its JSON path.
+Loaded load_or_exit(const fs::path& file) {
+  try {
+    return load(file);
+  } catch (const SpecError& e) {
+    std::cerr << e.what() << "\n";
+    exit_with(exit_invalid_spec);
+  }
+}
+
 struct Scheduling {
   int jobs = 0, threads = 0;  // 0: decide from the cores
 };
@@ -140,9 +153,6 @@ void add_scheduling(CLI::App* cmd, Scheduling& s) {
   cmd->add_option("--threads", s.threads, "OpenMP threads per job (default: cores / jobs)")->check(CLI::PositiveNumber);
 }
 
-// CLI11 callbacks cannot return an exit code: throw one.
-[[noreturn]] void exit_with(int code) { throw CLI::RuntimeError(code); }
-
 std::string hhmmss(double seconds) {
   char text[32];
   const long s = std::lround(seconds);
@@ -180,16 +190,10 @@ void add_sweep_commands(CLI::App& app) {
     CLI::App* cmd = app.add_subcommand("validate", "Check a sweep spec: every problem with its JSON path");
     cmd->add_option("spec", *file, "sweep spec (JSON)")->required();
     cmd->callback([file] {
-      try {
-        const Loaded loaded = load(*file);
-        std::set<std::string> beds;
-        for (const Job& job : loaded.jobs) beds.insert(job.settle_id);
-        std::cout << *file << ": valid; " << loaded.jobs.size() << " jobs, " << beds.size()
-                  << " settled bed(s)\n";
-      } catch (const SpecError& e) {
-        std::cerr << e.what() << "\n";
-        exit_with(exit_invalid_spec);
-      }
+      const Loaded loaded = load_or_exit(*file);
+      std::set<std::string> beds;
+      for (const Job& job : loaded.jobs) beds.insert(job.settle_id);
+      std::cout << *file << ": valid; " << loaded.jobs.size() << " jobs, " << beds.size() << " settled bed(s)\n";
     });
   }
   {
@@ -205,14 +209,8 @@ void add_sweep_commands(CLI::App& app) {
     cmd->add_flag("--slurm", o->slurm, "write results/<name>/slurm.sbatch, one array task per job");
     cmd->add_option("--threads", o->threads, "threads per Slurm task")->check(CLI::PositiveNumber)->capture_default_str();
     cmd->add_option("--time", o->limit, "Slurm time limit per task")->capture_default_str();
-    cmd->callback([o, &app] {
-      Loaded loaded;
-      try {
-        loaded = load(o->spec);
-      } catch (const SpecError& e) {
-        std::cerr << e.what() << "\n";
-        exit_with(exit_invalid_spec);
-      }
+    cmd->callback([o] {
+      const Loaded loaded = load_or_exit(o->spec);
       const ResultsTree tree = ResultsTree::for_spec(loaded.spec, o->results);
       tree.prepare(loaded.resolved, loaded.jobs);
       tree.write_manifest(loaded.jobs);
@@ -223,7 +221,6 @@ void add_sweep_commands(CLI::App& app) {
                     to_string(tree.status(job).state).c_str(), job.label.c_str());
       }
       if (o->slurm) write_slurm(tree, loaded, o->threads, o->limit, fs::canonical("/proc/self/exe").string());
-      (void)app;
     });
   }
   {
@@ -237,13 +234,7 @@ void add_sweep_commands(CLI::App& app) {
     cmd->add_option("--results", o->results, "folder holding results/<name>")->capture_default_str();
     add_scheduling(cmd, o->scheduling);
     cmd->callback([o] {
-      Loaded loaded;
-      try {
-        loaded = load(o->spec);
-      } catch (const SpecError& e) {
-        std::cerr << e.what() << "\n";
-        exit_with(exit_invalid_spec);
-      }
+      const Loaded loaded = load_or_exit(o->spec);
       const ResultsTree tree = ResultsTree::for_spec(loaded.spec, o->results);
       tree.prepare(loaded.resolved, loaded.jobs);
       if (const int code = run_jobs(tree, loaded, o->scheduling)) exit_with(code);
