@@ -88,7 +88,7 @@ JobReport JobRunner::shake(const Job& job) const {
   const auto started = Clock::now();
   auto wall = [&] { return wall_before + std::chrono::duration<double>(Clock::now() - started).count(); };
 
-  JobProgress progress{job.label, 0, job.run.shake_time, 0, "settling"};
+  JobProgress progress{job.label, 0, job.run.shake_time, 0, 0, "settling"};
   if (on_progress_) on_progress_(progress);
   Simulation sim = record.checkpoint ? Simulation(scene, *record.checkpoint)
                                      : Simulation(scene, settled_bed(tree_, job));
@@ -122,6 +122,7 @@ JobReport JobRunner::shake(const Job& job) const {
     if (seconds > 0.5 || stopping) {
       progress.simulated = sim.time();
       progress.particle_steps_per_second = double(chunk_steps) * double(sim.particles().size()) / seconds;
+      progress.simulated_per_second = double(chunk_steps) * dt / seconds;
       if (on_progress_) on_progress_(progress);
       chunk_start = Clock::now(), chunk_steps = 0;
     }

@@ -19,6 +19,7 @@ struct JobProgress {
   std::string label;
   double simulated = 0, shake_time = 0;  // [s]
   double particle_steps_per_second = 0;
+  double simulated_per_second = 0;  // simulated seconds per wall-clock second, lately
   std::string phase;  // "settling", "shaking"
 };
 

@@ -72,9 +72,11 @@ void ProgressBoard::draw(bool final) {
   int lines = 1;
   for (const auto& [worker, job] : running_) {
     char line[256];
-    std::snprintf(line, sizeof line, "  %-40s %-8s %5.1f%%  t=%.2f/%.2f s  %.2e particle-steps/s\n",
+    const double speed = job.simulated_per_second;  // simulated seconds per wall second
+    std::snprintf(line, sizeof line, "  %-40s %-8s %5.1f%%  t=%.2f/%.2f s  %.2e particle-steps/s  ETA %s\n",
                   job.label.c_str(), job.phase.c_str(), 100 * job.simulated / std::max(job.shake_time, 1e-12),
-                  job.simulated, job.shake_time, job.particle_steps_per_second);
+                  job.simulated, job.shake_time, job.particle_steps_per_second,
+                  speed > 0 ? eta((job.shake_time - job.simulated) / speed).c_str() : "?");
     out << line;
     ++lines;
   }

@@ -256,6 +256,17 @@ void add_sweep_commands(CLI::App& app) {
   }
   {
     auto folder = std::make_shared<std::string>();
+    CLI::App* cmd = app.add_subcommand("summarize", "Regime tables of a results folder (CSV, Markdown) and its plots");
+    cmd->add_option("folder", *folder, "results/<name>")->required();
+    cmd->callback([folder] {
+      const ResultsTree tree(*folder);
+      const Loaded loaded = load_tree(tree);
+      print_summary(tree, loaded.jobs, std::cout);
+      plot(tree);
+    });
+  }
+  {
+    auto folder = std::make_shared<std::string>();
     CLI::App* cmd = app.add_subcommand("status", "Jobs done, running, failed and left, with time spent and ETA");
     cmd->add_option("folder", *folder, "results/<name>")->required();
     cmd->callback([folder] {
