@@ -7,6 +7,8 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
+#include <thread>
 #include <cstring>
 #include <filesystem>
 #include <stdexcept>
@@ -31,6 +33,9 @@ class FileLock {
     }
     locked_ = true;
   }
+  FileLock(FileLock&& other) noexcept : descriptor_(other.descriptor_), locked_(other.locked_) {
+    other.descriptor_ = -1, other.locked_ = false;
+  }
   FileLock(const FileLock&) = delete;
   FileLock& operator=(const FileLock&) = delete;
   ~FileLock() {
@@ -38,6 +43,17 @@ class FileLock {
   }
 
   bool locked() const { return locked_; }
+
+  // Retries for a while: another process may hold the lock for an instant only,
+  // e.g. `status` probing whether a job runs.
+  static FileLock within(const std::filesystem::path& file, Mode mode, std::chrono::milliseconds patience) {
+    const auto until = std::chrono::steady_clock::now() + patience;
+    while (true) {
+      FileLock lock(file, mode, false);
+      if (lock.locked() || std::chrono::steady_clock::now() >= until) return lock;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
 
   // True when some process holds `file` exclusively (or shared, for an exclusive probe).
   static bool held_elsewhere(const std::filesystem::path& file, Mode probe = Mode::exclusive) {

@@ -47,7 +47,7 @@ void write_progress(const fs::path& file, double simulated, double wall_seconds)
 
 JobReport JobRunner::run(const Job& job) const {
   fs::create_directories(tree_.job_dir(job));
-  FileLock lock(tree_.job_lock(job), FileLock::Mode::exclusive, false);
+  const FileLock lock = FileLock::within(tree_.job_lock(job), FileLock::Mode::exclusive, std::chrono::seconds(2));
   if (!lock.locked()) return {JobOutcome::busy, "another segsweep process is running this job"};
   try {
     omp_set_num_threads(threads_);

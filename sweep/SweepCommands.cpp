@@ -66,6 +66,7 @@ Loaded load_or_exit(const fs::path& file) {
 
 struct Scheduling {
   int jobs = 0, threads = 0;  // 0: decide from the cores
+  bool plots = true;
 };
 
 // Every core busy, jobs before threads: independent runs scale perfectly,
@@ -91,11 +92,18 @@ void plot(const ResultsTree& tree) {
     std::cerr << "segsweep: plotting failed; the tables are written. Retry: " << command << "\n";
 }
 
-int run_jobs(const ResultsTree& tree, const Loaded& loaded, const Scheduling& scheduling) {
-  FileLock lock(tree.lock_file(), FileLock::Mode::exclusive, false);
+// Taken before anything in the folder changes: a refused command leaves it as it was.
+FileLock lock_folder(const ResultsTree& tree, FileLock::Mode mode) {
+  fs::create_directories(tree.root());
+  FileLock lock(tree.lock_file(), mode, false);
   if (!lock.locked())
-    throw std::runtime_error(tree.root().string() +
-                             " is in use by another segsweep run or run-job; wait for it or stop it first");
+    throw std::runtime_error(tree.root().string() + " is in use by " +
+                             (mode == FileLock::Mode::exclusive ? "another segsweep run or run-job" : "a `segsweep run`") +
+                             "; wait for it or stop it first");
+  return lock;
+}
+
+int run_jobs(const ResultsTree& tree, const Loaded& loaded, const Scheduling& scheduling, bool plots) {
   std::vector<std::size_t> todo;
   double work = 0;
   std::size_t finished = 0;
@@ -115,7 +123,7 @@ int run_jobs(const ResultsTree& tree, const Loaded& loaded, const Scheduling& sc
   std::signal(SIGTERM, request_stop);
 
   std::atomic<std::size_t> next{0};
-  std::atomic<int> failed{0}, interrupted{0};
+  std::atomic<int> failed{0}, interrupted{0}, busy{0};
   {
     ProgressBoard board(loaded.jobs.size(), finished, work);
     std::vector<std::thread> workers;
@@ -127,6 +135,7 @@ int run_jobs(const ResultsTree& tree, const Loaded& loaded, const Scheduling& sc
           const JobReport report = runner.run(job);
           if (report.outcome == JobOutcome::failed) ++failed;
           if (report.outcome == JobOutcome::interrupted) ++interrupted;
+          if (report.outcome == JobOutcome::busy) ++busy;
           board.finish(w, job.label, report, report.outcome == JobOutcome::done ? job.run.shake_time : 0.0);
         }
       });
@@ -140,15 +149,20 @@ int run_jobs(const ResultsTree& tree, const Loaded& loaded, const Scheduling& sc
     return exit_interrupted;
   }
   print_summary(tree, loaded.jobs, std::cout);
-  plot(tree);
+  if (plots) plot(tree);
   if (failed > 0) {
     std::cerr << "segsweep: " << failed << " job(s) failed; see `segsweep status " << tree.root().string() << "`\n";
     return exit_jobs_failed;
+  }
+  if (busy > 0) {
+    std::cerr << "segsweep: " << busy << " job(s) left undone: another process holds them\n";
+    return 1;
   }
   return 0;
 }
 
 void add_scheduling(CLI::App* cmd, Scheduling& s) {
+  cmd->add_flag("!--no-plots", s.plots, "write the tables only, not the PNGs");
   cmd->add_option("--jobs", s.jobs, "jobs run at once (default: as many as cores)")->check(CLI::PositiveNumber);
   cmd->add_option("--threads", s.threads, "OpenMP threads per job (default: cores / jobs)")->check(CLI::PositiveNumber);
 }
@@ -212,6 +226,7 @@ void add_sweep_commands(CLI::App& app) {
     cmd->callback([o] {
       const Loaded loaded = load_or_exit(o->spec);
       const ResultsTree tree = ResultsTree::for_spec(loaded.spec, o->results);
+      const FileLock lock = lock_folder(tree, FileLock::Mode::exclusive);
       tree.prepare(loaded.resolved, loaded.jobs);
       tree.write_manifest(loaded.jobs);
       std::printf("%5s  %-16s  %8s  %-11s  %s\n", "index", "id", "Gamma", "state", "job");
@@ -236,8 +251,9 @@ void add_sweep_commands(CLI::App& app) {
     cmd->callback([o] {
       const Loaded loaded = load_or_exit(o->spec);
       const ResultsTree tree = ResultsTree::for_spec(loaded.spec, o->results);
+      const FileLock lock = lock_folder(tree, FileLock::Mode::exclusive);
       tree.prepare(loaded.resolved, loaded.jobs);
-      if (const int code = run_jobs(tree, loaded, o->scheduling)) exit_with(code);
+      if (const int code = run_jobs(tree, loaded, o->scheduling, o->scheduling.plots)) exit_with(code);
     });
   }
   {
@@ -251,7 +267,8 @@ void add_sweep_commands(CLI::App& app) {
     add_scheduling(cmd, o->scheduling);
     cmd->callback([o] {
       const ResultsTree tree(o->folder);
-      if (const int code = run_jobs(tree, load_tree(tree), o->scheduling)) exit_with(code);
+      const FileLock lock = lock_folder(tree, FileLock::Mode::exclusive);
+      if (const int code = run_jobs(tree, load_tree(tree), o->scheduling, o->scheduling.plots)) exit_with(code);
     });
   }
   {
@@ -314,9 +331,7 @@ void add_sweep_commands(CLI::App& app) {
       if (o->index >= loaded.jobs.size())
         throw std::runtime_error("--index " + std::to_string(o->index) + " is out of range: " + tree.root().string() +
                                  " has jobs 0.." + std::to_string(loaded.jobs.size() - 1));
-      FileLock lock(tree.lock_file(), FileLock::Mode::shared, false);
-      if (!lock.locked())
-        throw std::runtime_error(tree.root().string() + " is in use by a `segsweep run`; wait for it or stop it first");
+      const FileLock lock = lock_folder(tree, FileLock::Mode::shared);
       std::signal(SIGINT, request_stop);
       std::signal(SIGTERM, request_stop);
       const Job& job = loaded.jobs[o->index];

@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -159,7 +160,8 @@ inline json tiny_spec(const std::string& name, double shake_time, const json& gr
 inline json frequencies(std::vector<double> f) { return {{"key", "frequency"}, {"values", f}}; }
 inline json seeds(std::vector<int> s) { return {{"key", "seed"}, {"values", s}}; }
 
-// A fresh folder per test, removed afterwards unless the test failed.
+// A fresh folder per test, removed afterwards; SEGSWEEP_KEEP_TEST_DIRS=1 keeps
+// the folders of failed tests for inspection.
 class RunnerTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -172,8 +174,11 @@ class RunnerTest : public ::testing::Test {
     fs::create_directories(dir_);
   }
   void TearDown() override {
-    if (!HasFailure()) fs::remove_all(dir_);
-    else std::cerr << "kept " << dir_ << " for inspection\n";
+    if (HasFailure() && std::getenv("SEGSWEEP_KEEP_TEST_DIRS")) {
+      std::cerr << "kept " << dir_ << " for inspection\n";
+      return;
+    }
+    fs::remove_all(dir_);
   }
 
   fs::path write_spec(const json& spec, const std::string& file_name = "") const {
@@ -189,6 +194,7 @@ class RunnerTest : public ::testing::Test {
     const bool simulates = !args.empty() && (args[0] == "run" || args[0] == "resume" || args[0] == "run-job");
     if (simulates && std::find(args.begin(), args.end(), "--threads") == args.end())
       args.insert(args.end(), {"--threads", "1"});
+    if (!args.empty() && (args[0] == "run" || args[0] == "resume")) args.push_back("--no-plots");
     return std::make_unique<Child>(args, dir_ / ("cli" + std::to_string(++runs_)));
   }
 
