@@ -42,7 +42,7 @@ struct Bed {
   double radius_min = 5e-4;
   double radius_max = 1e-3;
   double density = 2000;
-  std::vector<Intruder> intruders{Intruder{}};
+  std::vector<Intruder> intruders = std::vector<Intruder>(1);  // one, of the paper's size
   std::uint64_t seed = 1;
   double settle_time = 0.5;                // upper bound on settling [s]
   double settle_kinetic_energy = 1e-11;    // settled when kinetic energy per grain is below [J]

@@ -17,6 +17,10 @@ double expected_impact_speed(const Scene& scene, double drop_height) {
   return std::max(shaking, fall);
 }
 
+double largest_damping(const Scene& scene) {
+  return std::max({scene.grain.gamma_n, scene.grain.gamma_s, scene.wall.gamma_n, scene.wall.gamma_s, 1e-300});
+}
+
 double shortest_contact_time(const Scene& scene, double speed) {
   auto mass = [](double radius, double density) {
     return density * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;

@@ -29,7 +29,7 @@
 //  "elastic_box": {"grains": 300, "container_radius": 0.006, "settle_time": 0.3, "run_time": 0.05,
 //                  "speed": 0.05, "sample_interval": 1e-3},
 //  "shaken": {"grains": 1000, "settle_time": 0.4, "settle_time_step": 5e-6, "shake_time": 0.2,
-//             "reference_time_step": 5e-7, "sample_interval": 1e-3},
+//             "reference_time_step": 5e-7, "sample_interval": 1e-3, "short_time": 0.05, "chaos_floor": true},
 //  "tradeoffs": {"threads": [1, 2], "skins": [1e-4, 2.5e-4, 5e-4], "shake_time": 0.05},
 //  "tolerance": {"height": 0.1, "restitution": 0.01}}
 
@@ -70,6 +70,10 @@ struct ShakenSettings {
   double shake_time = 0.2;
   double reference_time_step = 5e-7;
   double sample_interval = 1e-3;
+  // Errors are also taken over the first short_time only: before the bed's chaos
+  // parts any two runs, so that they measure the integration error.
+  double short_time = 0.05;
+  bool chaos_floor = true;  // also run the reference with one grain moved by 1 nm
 };
 
 struct TradeoffSettings {
@@ -141,8 +145,10 @@ StudyResult run_study(const StudySpec& spec, int threads, std::ostream& progress
 void write_study(const StudySpec& spec, const StudyResult& result, const std::filesystem::path& dir,
                  const std::string& command);
 
-// The largest time step of `integrator` that meets the tolerances, if any.
+// The largest time step of `integrator` that meets the tolerances, if any; with
+// `validated`, only among the steps check_scene accepts for the paper scene
+// (the steps a sweep can actually use).
 std::optional<double> recommended_time_step(const StudySpec& spec, const StudyResult& result,
-                                            const std::string& integrator);
+                                            const std::string& integrator, bool validated = true);
 
 }  // namespace segsweep::accuracy

@@ -242,13 +242,26 @@ double round_down(double value) {
 void check_time_step(const Scene& s, Problems& problems) {
   const double drop_height = bed_volume(s.bed) / (poured_packing * section_of(s.container).area);
   const double speed = expected_impact_speed(s, drop_height);
-  const double stable = stable_time_step(s, speed);
+  const double stable = contact_time_step(s, speed);
   if (s.time_step > stable) {
     char speed_text[32];
     std::snprintf(speed_text, sizeof speed_text, "%.2g", speed);
     problems.push_back("/scene/time_step = " + show(s.time_step) + " s exceeds the largest stable step " +
                        show(round_down(stable)) + " s for this scene (shortest contact at impact speed " +
                        speed_text + " m/s)");
+  }
+  const double damped = damping_time_step(s);
+  if (s.time_step > damped) {
+    const std::pair<const char*, double> rates[] = {{"/scene/grain/gamma_n", s.grain.gamma_n},
+                                                    {"/scene/grain/gamma_s", s.grain.gamma_s},
+                                                    {"/scene/wall/gamma_n", s.wall.gamma_n},
+                                                    {"/scene/wall/gamma_s", s.wall.gamma_s}};
+    const auto& [path, rate] = *std::max_element(std::begin(rates), std::end(rates),
+                                                 [](const auto& a, const auto& b) { return a.second < b.second; });
+    problems.push_back(std::string(path) + " = " + show(rate) + " 1/s with /scene/time_step = " + show(s.time_step) +
+                       " s damps " + show(rate * s.time_step) + " of a velocity per step, above the explicit limit " +
+                       show(max_damping_per_step) + ": expected dt <= " + show(round_down(damped)) +
+                       " s or less damping");
   }
 }
 

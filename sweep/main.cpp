@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "AccuracyCommand.h"
 #include "DiagnosticCommands.h"
 #include "SweepCommands.h"
 
@@ -13,6 +14,7 @@ int main(int argc, char** argv) {
   segsweep::cli::add_sweep_commands(app);
   segsweep::cli::add_contact_command(app);
   segsweep::cli::add_bench_command(app);
+  segsweep::cli::add_accuracy_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
