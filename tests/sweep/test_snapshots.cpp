@@ -15,6 +15,7 @@
 #include <sstream>
 #include <thread>
 
+#include "ShellSupport.h"
 #include "Hdf5.h"
 #include "JobFile.h"
 #include "Settling.h"
@@ -53,28 +54,9 @@ std::string read_bytes(const fs::path& file) {
   return out.str();
 }
 
-struct Output {
-  int status = -1;
-  std::string text;  // stdout and stderr
-};
-
-Output run(const std::string& command) {
-  Output out;
-  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
-  if (!pipe) return out;
-  std::array<char, 4096> buffer;
-  for (std::size_t n; (n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0;) out.text.append(buffer.data(), n);
-  const int status = ::pclose(pipe);
-  out.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return out;
-}
-
-// Single quotes for the shell (GCC 12 warns falsely on "'" + s + "'").
-std::string quoted(const fs::path& p) {
-  std::string text(1, '\'');
-  text.append(p.string()).push_back('\'');
-  return text;
-}
+using testing_support::Output;
+using testing_support::quoted;
+using testing_support::run;
 
 class SnapshotTest : public ::testing::Test {
  protected:

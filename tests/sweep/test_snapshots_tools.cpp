@@ -12,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "ShellSupport.h"
 #include "Settling.h"
 #include "Simulation.h"
 #include "Snapshots.h"
@@ -32,28 +33,9 @@ const fs::path python = "/usr/bin/python3";
 const fs::path source_dir = SEGSWEEP_SOURCE_DIR;
 const fs::path cli = SEGSWEEP_CLI;
 
-struct Output {
-  int status = -1;
-  std::string text;  // stdout and stderr
-};
-
-Output run(const std::string& command) {
-  Output out;
-  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
-  if (!pipe) return out;
-  std::array<char, 4096> buffer;
-  for (std::size_t n; (n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0;) out.text.append(buffer.data(), n);
-  const int status = ::pclose(pipe);
-  out.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return out;
-}
-
-// Single quotes for the shell (GCC 12 warns falsely on "'" + s + "'").
-std::string quoted(const fs::path& p) {
-  std::string text(1, '\'');
-  text.append(p.string()).push_back('\'');
-  return text;
-}
+using testing_support::Output;
+using testing_support::quoted;
+using testing_support::run;
 
 // The first python3 on PATH may be another interpreter without numpy.
 std::string tool(const char* script) {
