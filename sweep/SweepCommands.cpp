@@ -318,13 +318,15 @@ void add_sweep_commands(CLI::App& app) {
     struct Options {
       std::string folder;
       std::size_t index = 0;
-      int threads = 0;
+      int threads = 1;
     };
     auto o = std::make_shared<Options>();
     CLI::App* cmd = app.add_subcommand("run-job", "Run one job of a prepared results folder (e.g. one Slurm array task)");
     cmd->add_option("folder", o->folder, "results/<name> (prepared by plan or run)")->required();
     cmd->add_option("--index", o->index, "job index, as `segsweep plan` lists it")->required();
-    cmd->add_option("--threads", o->threads, "OpenMP threads (default: all cores)")->check(CLI::PositiveNumber);
+    // One thread by default: with the Gear integrator a second thread does not
+    // pay off yet at the paper's bed size (see the engine issue's notes).
+    cmd->add_option("--threads", o->threads, "OpenMP threads")->check(CLI::PositiveNumber)->capture_default_str();
     cmd->callback([o] {
       const ResultsTree tree(o->folder);
       const Loaded loaded = load_tree(tree);
@@ -335,7 +337,7 @@ void add_sweep_commands(CLI::App& app) {
       std::signal(SIGINT, request_stop);
       std::signal(SIGTERM, request_stop);
       const Job& job = loaded.jobs[o->index];
-      const JobRunner runner(tree, o->threads > 0 ? o->threads : std::max(1, omp_get_num_procs()), stop_requested,
+      const JobRunner runner(tree, o->threads, stop_requested,
                              [](const JobProgress& p) {
                                std::cerr << p.label << ": " << p.phase << " t=" << p.simulated << "/" << p.shake_time
                                          << " s, " << p.particle_steps_per_second << " particle-steps/s\n";
