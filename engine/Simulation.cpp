@@ -101,7 +101,7 @@ Simulation::Simulation(const Scene& scene, SimulationState state)
     throw std::invalid_argument("saved state does not match the scene's integrator and effects");
   prepare_arrays();
   neighbors_.build(particles_, state.neighbor_reference);
-  pairs_.prepare(particles_, neighbors_, force_parameters_, effects_.rotation);
+  pairs_.prepare(particles_, neighbors_, force_parameters(), effects_.rotation);
 }
 
 void Simulation::prepare_arrays() {
@@ -120,6 +120,13 @@ void Simulation::prepare_arrays() {
                        inv_radius_.data()};
 }
 
+// The pointer is refreshed on each use, so that a copied or moved Simulation
+// reads its own radii.
+const ForceParameters& Simulation::force_parameters() {
+  force_parameters_.inv_radius = inv_radius_.data();
+  return force_parameters_;
+}
+
 WallMotion Simulation::wall() const {
   return effects_.vibration ? WallMotion::at<true>(scene_.vibration, time()) : WallMotion{};
 }
@@ -134,14 +141,14 @@ void Simulation::rebuild_neighbors() {
     wrap(particles_.position.y);
   }
   neighbors_.build(particles_, particles_.position);
-  pairs_.prepare(particles_, neighbors_, force_parameters_, effects_.rotation);
+  pairs_.prepare(particles_, neighbors_, force_parameters(), effects_.rotation);
 }
 
 template <class E>
 void Simulation::accelerate(double at_time) {
   compute_accelerations<E::gravity, E::rotation, E::grain_friction, E::wall_friction,
                         E::lateral_wall, E::periodic_sides>(
-      particles_, neighbors_, force_parameters_, pairs_,
+      particles_, neighbors_, force_parameters(), pairs_,
       WallMotion::at<E::vibration>(scene_.vibration, at_time), acceleration_, angular_acceleration_);
 }
 

@@ -49,6 +49,7 @@ class Simulation {
   void accelerate(double time);
   void rebuild_neighbors();
   void prepare_arrays();
+  const ForceParameters& force_parameters();
 
   Scene scene_;
   Effects effects_;
