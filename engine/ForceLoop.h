@@ -14,7 +14,10 @@
 // ξ = R_i − d for a surface at distance d from the centre; R_eff pairs R_i with
 // R_w, the reduced mass is m_i, and the wall velocity (0, 0, ż) replaces v_j.
 
+#include <omp.h>
+
 #include <Eigen/Core>
+#include <cstdint>
 
 #include "ContactLaw.h"
 #include "NeighborList.h"
@@ -138,13 +141,11 @@ void pair_pass(const Particles& p, const NeighborList& list, const ForceParamete
 template <bool Gravity, bool Rotation, bool WallFriction, bool LateralWall>
 void gather_pass(const Particles& p, const NeighborList& list, const ForceParameters& k,
                  const PairData& pairs, WallMotion wall, Vec3Array& acceleration,
-                 Vec3Array& angular_acceleration) {
-  const int n = int(p.size());
+                 Vec3Array& angular_acceleration, int begin, int end) {
   const int* reverse_offsets = list.reverse_offsets().data();
   const int* reverse_pairs = list.reverse_pairs().data();
   const Vec3 wall_velocity(0, 0, wall.velocity);
-#pragma omp for schedule(static)
-  for (int i = 0; i < n; ++i) {
+  for (int i = begin; i < end; ++i) {
     Vec3 force = load(pairs.owner_force, i), moment = Vec3::Zero();
     if constexpr (Rotation) moment = load(pairs.owner_moment, i);
     for (int r = reverse_offsets[i]; r < reverse_offsets[i + 1]; ++r) {
@@ -187,17 +188,38 @@ void gather_pass(const Particles& p, const NeighborList& list, const ForceParame
 
 }  // namespace detail
 
+// The same contiguous block of particles for a thread in every phase of a
+// step, so that a thread integrates the particles whose forces it gathered
+// without waiting for the others.
+inline void thread_block(int n, int& begin, int& end) {
+  const int t = omp_get_thread_num(), threads = omp_get_num_threads();
+  begin = int(std::int64_t(n) * t / threads), end = int(std::int64_t(n) * (t + 1) / threads);
+}
+
+// Inside a parallel region: every pair's force (then a barrier: partners read
+// them), then the accelerations of this thread's block. `Then(begin, end)` runs
+// on the block right after, with no barrier between.
+template <bool Gravity, bool Rotation, bool GrainFriction, bool WallFriction, bool LateralWall,
+          bool Periodic, class Then>
+void accelerate_in_region(const Particles& p, const NeighborList& list, const ForceParameters& k,
+                          PairData& pairs, WallMotion wall, Vec3Array& acceleration,
+                          Vec3Array& angular_acceleration, Then&& then) {
+  detail::pair_pass<Rotation, GrainFriction, Periodic>(p, list, k, pairs);
+  int begin, end;
+  thread_block(int(p.size()), begin, end);
+  detail::gather_pass<Gravity, Rotation, WallFriction, LateralWall>(p, list, k, pairs, wall, acceleration,
+                                                                     angular_acceleration, begin, end);
+  then(begin, end);
+}
+
 template <bool Gravity, bool Rotation, bool GrainFriction, bool WallFriction, bool LateralWall,
           bool Periodic>
 void compute_accelerations(const Particles& p, const NeighborList& list, const ForceParameters& k,
                            PairData& pairs, WallMotion wall, Vec3Array& acceleration,
                            Vec3Array& angular_acceleration) {
 #pragma omp parallel
-  {
-    detail::pair_pass<Rotation, GrainFriction, Periodic>(p, list, k, pairs);
-    detail::gather_pass<Gravity, Rotation, WallFriction, LateralWall>(p, list, k, pairs, wall,
-                                                                       acceleration, angular_acceleration);
-  }
+  accelerate_in_region<Gravity, Rotation, GrainFriction, WallFriction, LateralWall, Periodic>(
+      p, list, k, pairs, wall, acceleration, angular_acceleration, [](int, int) {});
 }
 
 }  // namespace segsweep

@@ -1,6 +1,5 @@
 #include "Simulation.h"
 
-#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -152,10 +151,11 @@ void Simulation::accelerate(double at_time) {
       WallMotion::at<E::vibration>(scene_.vibration, at_time), acceleration_, angular_acceleration_);
 }
 
-// Two parallel regions a step: the force passes, then the corrector fused with
-// the next step's predictor and the largest displacement since the last
-// neighbour build (max is exact, so the rebuild schedule ignores thread count).
-// Each thread integrates the same static block of particles every time.
+// One parallel region a step: the pair forces, a barrier, then each thread
+// gathers, corrects and predicts its own block and measures its largest
+// displacement since the last neighbour build (max is exact, so the rebuild
+// schedule ignores the thread count). Synchronisation dominates a step of a
+// thousand particles on two cores, so the step has as few barriers as it can.
 template <class Integrator, class E>
 void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   if (steps <= 0) return;
@@ -176,35 +176,32 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
     }
     return worst;
   };
-  auto block = [n](int& begin, int& end) {
-    const int t = omp_get_thread_num(), threads = omp_get_num_threads();
-    begin = int(std::int64_t(n) * t / threads), end = int(std::int64_t(n) * (t + 1) / threads);
-  };
   double worst = 0;
 #pragma omp parallel reduction(max : worst)
   {
     int begin, end;
-    block(begin, end);
+    thread_block(n, begin, end);
     integrator.template predict<E::rotation>(q, begin, end);
     worst = moved2(begin, end);
   }
   for (std::int64_t s = 0; s < steps; ++s) {
     if (worst > limit) rebuild_neighbors();
-    accelerate<E>(double(step_ + 1) * scene_.time_step);
-    ++step_;
+    const WallMotion wall = WallMotion::at<E::vibration>(scene_.vibration, double(step_ + 1) * scene_.time_step);
+    const ForceParameters& k = force_parameters();
     const bool last = s + 1 == steps;
     worst = 0;
 #pragma omp parallel reduction(max : worst)
-    {
-      int begin, end;
-      block(begin, end);
-      if (last) {
-        integrator.template correct<E::rotation, false>(q, begin, end, acceleration, angular);
-      } else {
-        integrator.template correct<E::rotation, true>(q, begin, end, acceleration, angular);
-        worst = moved2(begin, end);
-      }
-    }
+    accelerate_in_region<E::gravity, E::rotation, E::grain_friction, E::wall_friction, E::lateral_wall,
+                         E::periodic_sides>(
+        particles_, neighbors_, k, pairs_, wall, acceleration_, angular_acceleration_, [&](int begin, int end) {
+          if (last) {
+            integrator.template correct<E::rotation, false>(q, begin, end, acceleration, angular);
+          } else {
+            integrator.template correct<E::rotation, true>(q, begin, end, acceleration, angular);
+            worst = moved2(begin, end);
+          }
+        });
+    ++step_;
   }
 }
 
