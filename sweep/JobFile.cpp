@@ -249,6 +249,10 @@ std::optional<Recovered> recover_job_file(const fs::path& file) {
       problems.push_back(e.what());
     }
   }
+  // A lone temporary that does not read is the first write, cut short: no
+  // generation was ever complete, so there is nothing to recover (the next
+  // write replaces it).
+  if (!fs::exists(file) && !fs::exists(previous_generation(file))) return std::nullopt;
   std::string all;
   for (const std::string& problem : problems) all += (all.empty() ? "" : "; ") + problem;
   throw JobFileError(file, "no readable generation (" + all + ")");

@@ -67,7 +67,8 @@ struct Recovered {
 };
 
 // Reads <file>, else <file>.prev, else <file>.tmp. Returns nullopt when none
-// exists and throws JobFileError listing every problem when none is readable.
+// exists, or when only an unreadable <file>.tmp does (a first write cut short),
+// and throws JobFileError listing every problem when none is readable.
 // Deletes and overwrites nothing: a damaged file stays for inspection.
 std::optional<Recovered> recover_job_file(const std::filesystem::path& file);
 

@@ -236,6 +236,14 @@ TEST_F(JobFileTest, NoReadableGenerationThrowsListingEachProblem) {
     EXPECT_TRUE(fs::exists(f)) << f;
 }
 
+// A run killed during its first checkpoint leaves only a partial temporary:
+// there was never a generation, so the job starts afresh; the file stays.
+TEST_F(JobFileTest, LoneHalfWrittenTemporaryIsNoGeneration) {
+  std::ofstream(temporary_generation(job())) << "half-written";
+  EXPECT_FALSE(recover_job_file(job()));
+  EXPECT_TRUE(fs::exists(temporary_generation(job())));
+}
+
 TEST_F(JobFileTest, MissingFile) {
   EXPECT_FALSE(recover_job_file(job()));
   const std::string message = message_of([&] { read_job_file(job()); });
