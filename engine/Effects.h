@@ -2,6 +2,7 @@
 // The effects a scene computes, as runtime flags and as the compile-time set
 // that instantiates the force and integration loops.
 
+#include "Particles.h"
 #include "Scene.h"
 
 namespace segsweep {
@@ -10,7 +11,8 @@ struct Effects {
   bool gravity, vibration, rotation, grain_friction, wall_friction, lateral_wall, periodic_sides,
       intruder;
 
-  static Effects of(const Scene& scene) {
+  // Intruders are whatever follows the small grains in `particles`.
+  static Effects of(const Scene& scene, const Particles& particles) {
     const Switches& s = scene.switches;
     const ContainerKind kind = scene.container.kind;
     const bool lateral = kind == ContainerKind::cylinder;
@@ -21,7 +23,7 @@ struct Effects {
             s.wall_friction && lateral,
             lateral,
             kind == ContainerKind::periodic_box,
-            !scene.bed.intruders.empty()};
+            particles.size() > particles.grain_count};
   }
 
   unsigned mask() const {

@@ -19,6 +19,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 
+#include "PeriodicImage.h"
 #include "ContactLaw.h"
 #include "NeighborList.h"
 #include "Particles.h"
@@ -115,8 +116,8 @@ void pair_pass(const Particles& p, const NeighborList& list, const ForceParamete
       const int j = partners[e];
       Vec3 d = ri - load(p.position, j);
       if constexpr (Periodic) {
-        d.x() -= side * std::floor(d.x() / side + 0.5);
-        d.y() -= side * std::floor(d.y() / side + 0.5);
+        d.x() = minimum_image(d.x(), side);
+        d.y() = minimum_image(d.y(), side);
       }
       const double reach = radius_i + p.radius[j];
       const double distance2 = d.squaredNorm();

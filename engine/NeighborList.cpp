@@ -1,3 +1,4 @@
+#include "PeriodicImage.h"
 #include "NeighborList.h"
 
 #include <omp.h>
@@ -27,7 +28,7 @@ struct NeighborList::Grid {
   }
   int flat(int ix, int iy, int iz) const { return (iz * count[1] + iy) * count[0] + ix; }
   double minimum_image(int axis, double d) const {
-    return periodic(axis) ? d - side * std::floor(d / side + 0.5) : d;
+    return periodic(axis) ? segsweep::minimum_image(d, side) : d;
   }
   // Cells within `reach` of `centre` along an axis, each once.
   std::vector<int> span(int axis, double centre, double reach) const {

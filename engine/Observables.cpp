@@ -1,3 +1,4 @@
+#include "PeriodicImage.h"
 #include "Observables.h"
 
 #include <algorithm>
@@ -36,7 +37,7 @@ double largest_overlap(const Simulation& sim) {
     for (int e = offsets[i]; e < offsets[i + 1]; ++e) {
       const int j = neighbors[e];
       double dx = p.position.x[i] - p.position.x[j], dy = p.position.y[i] - p.position.y[j];
-      if (periodic) dx -= side * std::floor(dx / side + 0.5), dy -= side * std::floor(dy / side + 0.5);
+      if (periodic) dx = minimum_image(dx, side), dy = minimum_image(dy, side);
       const double dz = p.position.z[i] - p.position.z[j];
       const double overlap = p.radius[i] + p.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
       worst = std::max(worst, overlap / std::min(p.radius[i], p.radius[j]));

@@ -56,7 +56,7 @@ enum class IntegratorKind { gear, verlet };
 enum class GearPositionCorrector { position_forces, velocity_forces };
 
 // Effects a scene names. Container effects (lateral wall, periodic sides) follow
-// from the container kind and the intruder effect from the bed; these are the
+// from the container kind and the intruder effect from the particles; these are the
 // switches that have no other home. Each selects a compile-time instantiation.
 struct Switches {
   bool gravity = true;

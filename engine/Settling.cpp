@@ -1,3 +1,4 @@
+#include "PeriodicImage.h"
 #include "Settling.h"
 
 #include <algorithm>
@@ -73,7 +74,7 @@ class OverlapGrid {
     const long shifted = k + n / 2;
     return ((shifted % n) + n) % n;
   }
-  double image(double d) const { return side_ > 0 ? d - side_ * std::floor(d / side_ + 0.5) : d; }
+  double image(double d) const { return side_ > 0 ? minimum_image(d, side_) : d; }
   static long key(long x, long y, long z) { return (z * 4096 + y) * 4096 + x; }
 
   double cell_, side_;

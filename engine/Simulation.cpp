@@ -50,11 +50,10 @@ void check_sizes(const Particles& p) {
 
 Simulation::Simulation(const Scene& scene, Particles particles)
     : scene_(scene),
-      effects_(Effects::of(scene)),
+      effects_(Effects::of(scene, particles)),
       particles_(std::move(particles)),
       neighbors_(scene.skin, effects_.periodic_sides ? scene.container.side : 0.0) {
   check_sizes(particles_);
-  effects_.intruder = particles_.size() > particles_.grain_count;
   const std::size_t n = particles_.size();
   const int translation_count = position_derivative_count(scene_.integrator);
   const int rotation_count = omega_derivative_count(scene_.integrator);
@@ -85,12 +84,11 @@ Simulation::Simulation(const Scene& scene, Particles particles)
 
 Simulation::Simulation(const Scene& scene, SimulationState state)
     : scene_(scene),
-      effects_(Effects::of(scene)),
+      effects_(Effects::of(scene, state.particles)),
       particles_(std::move(state.particles)),
       neighbors_(scene.skin, effects_.periodic_sides ? scene.container.side : 0.0),
       step_(state.step) {
   check_sizes(particles_);
-  effects_.intruder = particles_.size() > particles_.grain_count;
   const bool shaped =
       int(particles_.position_derivatives.size()) == position_derivative_count(scene_.integrator) &&
       particles_.rotating() == effects_.rotation &&

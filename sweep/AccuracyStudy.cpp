@@ -1,3 +1,4 @@
+#include "PeriodicImage.h"
 #include "AccuracyStudy.h"
 
 #include <omp.h>
@@ -369,7 +370,7 @@ ContactSummary contact_summary(const Simulation& sim) {
   const auto& partners = list.partners();
   const bool periodic = scene.container.kind == ContainerKind::periodic_box;
   const double side = scene.container.side;
-  auto image = [&](double d) { return periodic ? d - side * std::floor(d / side + 0.5) : d; };
+  auto image = [&](double d) { return periodic ? minimum_image(d, side) : d; };
   ContactSummary out;
   long contacts = 0;
   const std::size_t n = p.size();
