@@ -19,11 +19,28 @@ std::string where(const Simulation& sim, std::size_t particle) {
   return out.str();
 }
 
+// Half the stable step, or half the current one if that is already smaller:
+// a breach at a step within the bound still asks for a finer step.
 std::string advice(const Simulation& sim) {
   const Scene& scene = sim.scene();
+  const double bound = stable_time_step(scene, expected_impact_speed(scene, 0.1));
   std::ostringstream out;
-  out << "; try a smaller time step, e.g. dt = "
-      << 0.5 * stable_time_step(scene, expected_impact_speed(scene, 0.1)) << " s (now " << scene.time_step << " s)";
+  out << "; try a smaller time step, e.g. dt = " << 0.5 * std::min(bound, scene.time_step) << " s (now "
+      << scene.time_step << " s)";
+  return out.str();
+}
+
+// An overlap beyond Hertz's range at a step that resolves every contact is no
+// time-step problem: the contacts are too soft for the load they carry.
+std::string overlap_advice(const Simulation& sim) {
+  const Scene& scene = sim.scene();
+  const double speed = expected_impact_speed(scene, 0.1);
+  if (scene.time_step > stable_time_step(scene, speed)) return advice(sim);
+  std::ostringstream out;
+  out << "; the time step resolves every contact (" << shortest_contact_time(scene, speed) / scene.time_step
+      << " steps in the shortest), so the contacts are too soft for their load: Hertz's law holds only for "
+         "overlaps small against the radius; raise the grain and wall moduli (now "
+      << scene.grain.modulus << " and " << scene.wall.modulus << " Pa)";
   return out.str();
 }
 
@@ -47,7 +64,7 @@ std::optional<std::string> check_health(const Simulation& sim, const Observation
   if (o.max_overlap > limits.max_overlap) {
     std::ostringstream out;
     out << "overlap reached " << o.max_overlap << " of a radius (limit " << limits.max_overlap << ") at t = "
-        << sim.time() << " s (step " << sim.step() << ")" << advice(sim);
+        << sim.time() << " s (step " << sim.step() << ")" << overlap_advice(sim);
     return out.str();
   }
   const double grains = double(std::max<std::size_t>(1, p.grain_count));

@@ -17,8 +17,9 @@ struct HealthLimits {
   double kinetic_energy_factor = 100;
 };
 
-// Empty when healthy; otherwise what went wrong: time, step, particle, and a
-// suggested time step.
+// Empty when healthy; otherwise what went wrong: time, step, particle, and the
+// remedy: a smaller time step, or stiffer contacts when the step already
+// resolves them and the overlap is still beyond Hertz's range.
 // `observation` is observe(simulation), taken anyway at each sample.
 std::optional<std::string> check_health(const Simulation& simulation, const Observation& observation,
                                         const HealthLimits& limits = {});

@@ -421,6 +421,31 @@ TEST(HardCases, StrongDampingAtGammaDtOneStableOrStoppedWithAReason) {
   }
 }
 
+// The paper's modulus read literally (1e4 Pa, walls 4e4): at the paper's 5 µs
+// every contact spans hundreds of steps, yet shaking at Γ = 28 drives the bottom
+// grains into the floor beyond Hertz's range within milliseconds. The guard stops
+// the run, and its remedy is the material, not a time step (a smaller step
+// would change nothing; a larger one is no remedy).
+TEST(HardCases, LiteralModulusStoppedAsTooSoftNotAsATimeStepProblem) {
+  Scene scene = small_bed(300);
+  scene.grain.modulus = 1e4;
+  scene.wall.modulus = 4e4;
+  scene.vibration.frequency = 60;
+  ASSERT_TRUE(check_scene(scene).empty()) << check_scene(scene).front();
+  Simulation sim(scene, settle(scene).particles);
+  std::optional<std::string> stopped;
+  const std::int64_t every = std::llround(1e-3 / scene.time_step);  // the runner's sample interval
+  for (int sample = 0; sample < 50 && !stopped; ++sample) {
+    sim.advance(every);
+    stopped = check_health(sim, observe(sim));
+  }
+  ASSERT_TRUE(stopped) << "overlap stayed below " << HealthLimits{}.max_overlap << " R for 50 ms at 1e4 Pa, 60 Hz";
+  std::printf("literal modulus: %s\n", stopped->c_str());
+  EXPECT_NE(stopped->find("overlap reached"), std::string::npos) << *stopped;
+  EXPECT_NE(stopped->find("raise the grain and wall moduli"), std::string::npos) << *stopped;
+  EXPECT_EQ(stopped->find("time step, e.g."), std::string::npos) << *stopped;
+}
+
 // What the validator should do and does not yet: refuse γ·dt beyond what the
 // integrator tolerates (Gear ≈ 0.2-0.3, measured above) with the path
 // /scene/grain/gamma_n (or the time step) and the largest stable value.
