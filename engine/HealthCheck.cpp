@@ -68,7 +68,7 @@ std::optional<std::string> check_health(const Simulation& sim, const Observation
     return out.str();
   }
   const double grains = double(std::max<std::size_t>(1, p.grain_count));
-  const double mean_radius = 0.5 * (scene.bed.radius_min + scene.bed.radius_max);
+  const double mean_radius = scene.bed.mean_small_radius();
   const double mass = scene.bed.density * 4.0 / 3.0 * std::numbers::pi * std::pow(mean_radius, 3);
   const double speed = std::max(expected_impact_speed(scene, 0.1), 0.1);
   const double limit = limits.kinetic_energy_factor * 0.5 * mass * speed * speed;

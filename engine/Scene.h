@@ -46,6 +46,9 @@ struct Bed {
   std::uint64_t seed = 1;
   double settle_time = 0.5;                // upper bound on settling [s]
   double settle_kinetic_energy = 1e-11;    // settled when kinetic energy per grain is below [J]
+
+  // Radii are uniform in [radius_min, radius_max]; heights in layers are height / this.
+  double mean_small_radius() const { return 0.5 * (radius_min + radius_max); }
 };
 
 enum class IntegratorKind { gear, verlet };

@@ -530,7 +530,7 @@ StudyResult run_study(const StudySpec& spec, int threads, std::ostream& progress
   StudyResult result;
   result.started = now_utc();
   result.machine = machine_description();
-  result.mean_radius = 0.5 * (spec.scene.bed.radius_min + spec.scene.bed.radius_max);
+  result.mean_radius = spec.scene.bed.mean_small_radius();
   omp_set_num_threads(threads);
 
   const Scene paper = shaken_scene(spec);

@@ -191,6 +191,14 @@ class Node {
     return value;
   }
 
+  void write_real_attribute(const std::string& name, double value) const {
+    Where where = attribute(name);
+    Dataspace space(H5Screate(H5S_SCALAR), where, "creating dataspace for");
+    Attribute attr(H5Acreate2(id(), name.c_str(), H5T_NATIVE_DOUBLE, space.get(), H5P_DEFAULT, H5P_DEFAULT), where,
+                   "creating");
+    check(H5Awrite(attr.get(), H5T_NATIVE_DOUBLE, &value), where, "writing");
+  }
+
   void write_string_attribute(const std::string& name, const std::string& text) const {
     Where where = attribute(name);
     Datatype type = string_type(text, where);

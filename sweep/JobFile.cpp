@@ -76,9 +76,41 @@ void for_each_field(Visit&& visit) {
   visit("wall_contacts", &Observation::wall_contacts);
 }
 
-void write_series(const Node& root, const std::vector<Observation>& series) {
+// Summed in sample order, so a resumed record derives the same bits.
+std::vector<double> running_mean(const std::vector<double>& values) {
+  std::vector<double> mean(values.size());
+  double sum = 0;
+  for (std::size_t k = 0; k < values.size(); ++k) mean[k] = (sum += values[k]) / double(k + 1);
+  return mean;
+}
+
+void write_layers(const Node& series_group, const std::vector<Observation>& series, double radius,
+                  const std::vector<double>& z_ave_running) {
+  const Node group = series_group.create_group("layers");
+  group.write_real_attribute("mean_small_radius", radius);
+  auto in_layers = [&](std::vector<double> heights) {
+    for (double& h : heights) h /= radius;
+    return heights;
+  };
+  auto column = [&](double Observation::*field) {
+    std::vector<double> heights;
+    for (const Observation& o : series) heights.push_back(o.*field);
+    return in_layers(std::move(heights));
+  };
+  group.write_array("z_big", column(&Observation::z_big), Extent::extendible);
+  group.write_array("z_ave", column(&Observation::z_ave), Extent::extendible);
+  group.write_array("z_ave_running", in_layers(z_ave_running), Extent::extendible);
+  group.write_array("z_top", column(&Observation::z_top), Extent::extendible);
+}
+
+void write_series(const Node& root, const std::vector<Observation>& series, double mean_small_radius) {
   const Node group = root.create_group("series");
   for_each_field([&](const char* name, auto field) { write_column(group, name, series, field); });
+  std::vector<double> z_ave;
+  for (const Observation& o : series) z_ave.push_back(o.z_ave);
+  const std::vector<double> z_ave_running = running_mean(z_ave);
+  group.write_array("z_ave_running", z_ave_running, Extent::extendible);
+  write_layers(group, series, mean_small_radius, z_ave_running);
 }
 
 std::vector<Observation> read_series(const Node& root) {
@@ -149,7 +181,7 @@ void write_contents(const Node& root, const JobRecord& record) {
   if (record.complete) root.write_attribute("complete", 1);
   root.write_string("parameters", record.parameters.dump());
   if (!record.summary.is_null()) root.write_string("summary", record.summary.dump());
-  write_series(root, record.series);
+  write_series(root, record.series, record.mean_small_radius);
   if (record.checkpoint) write_checkpoint(root, *record.checkpoint);
 }
 

@@ -9,7 +9,13 @@
 //   /parameters          JSON text, the job's resolved parameters
 //   /summary             JSON text, present only when the summary is not null
 //   /series/<field>      one extendible 1-D dataset per Observation field
-//                        (float64; wall_contacts int32)
+//                        (float64; wall_contacts int32), heights in metres
+//   /series/z_ave_running  the paper's running time average of z_ave,
+//                        (1/n) Σ_{k<n} z_ave(t_k) over the samples so far [m]
+//   /series/layers/      z_big, z_ave, z_ave_running, z_top in layers (height
+//                        / mean small radius, attribute mean_small_radius [m])
+//   (z_ave_running and layers/ are derived on writing and not read back;
+//   files written before they existed lack them and stay readable)
 //   /checkpoint          present only with a state; attributes grain_count, step,
 //                        rotating, position_derivative_count, omega_derivative_count
 //   /checkpoint/<array>  every array of Particles::arrays() by its name, float64
@@ -32,6 +38,7 @@ struct JobRecord {
   std::string code_version;
   int schema_version = 1;
   std::vector<Observation> series;
+  double mean_small_radius = 0;  // [m], the unit of /series/layers
   std::optional<SimulationState> checkpoint;
   bool complete = false;  // the job has finished; only the final record carries it
   nlohmann::json summary;  // null until the job is analysed

@@ -98,6 +98,7 @@ JobReport JobRunner::shake(const Job& job) const {
     record.series.push_back(observe(sim));
     if (per_snapshot) write_snapshot(tree_.job_dir(job), sim);
   }
+  record.mean_small_radius = scene.bed.mean_small_radius();
   progress.phase = "shaking";
   auto checkpoint = [&](bool complete) {
     record.checkpoint = sim.state();

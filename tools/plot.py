@@ -93,8 +93,10 @@ def read_job(folder):
         if text(h5.attrs.get("segsweep_format", b"")) != "job":
             raise PlotError(f"{file}: not a segsweep job file")
         parameters = json.loads(text(h5["parameters"][()]))
-        series = {name: np.asarray(h5["series"][name][()], dtype=float)
-                  for name in ("time", "z_big", "z_ave", "rank") if name in h5["series"]}
+        group = h5["series"]
+        series = {name: np.asarray(group[name][()], dtype=float)
+                  for name in ("time", "z_big", "z_ave", "rank") if name in group}
+        layers = in_layers(group, parameters["scene"]["bed"])
         complete = int(h5.attrs.get("complete", 0)) == 1
     bed = parameters["scene"]["bed"]
     label = folder.name.rsplit("__", 1)[0]
@@ -104,14 +106,22 @@ def read_job(folder):
         "complete": complete,
         "parameters": parameters,
         "seed": bed.get("seed", 1),
-        "mean_small_radius": 0.5 * (bed["radius_min"] + bed["radius_max"]),
         "series": series,
+        "layers": layers,
     }
 
 
-def running_mean(values):
-    """The paper's z_ave: averaged over the elapsed time, (1/tau) sum_{t<=tau}."""
-    return np.cumsum(values) / np.arange(1, len(values) + 1)
+def in_layers(group, bed):
+    """z_big, z_ave and the paper's running average of z_ave in layers, as the
+    job file stores them; derived here only for files written before segsweep
+    stored /series/layers."""
+    if "layers" in group:
+        return {name: np.asarray(group["layers"][name][()], dtype=float)
+                for name in ("z_big", "z_ave", "z_ave_running")}
+    r = 0.5 * (bed["radius_min"] + bed["radius_max"])
+    z_ave = np.asarray(group["z_ave"][()], dtype=float)
+    return {"z_big": np.asarray(group["z_big"][()], dtype=float) / r, "z_ave": z_ave / r,
+            "z_ave_running": np.cumsum(z_ave) / np.arange(1, len(z_ave) + 1) / r}
 
 
 # ---- time series --------------------------------------------------------------
@@ -130,11 +140,10 @@ def plot_timeseries(jobs, title, path):
     fig, ax = plt.subplots(figsize=TIMESERIES_SIZE, dpi=DPI, layout="constrained")
     handles = []
     for job, colour in zip(jobs, colours(len(jobs))):
-        s, r = job["series"], job["mean_small_radius"]
-        t = s["time"]
-        ax.plot(t, s["z_big"] / r, color=colour, lw=2.0)
-        ax.plot(t, s["z_ave"] / r, color=colour, lw=0.6, alpha=0.5)
-        ax.plot(t, running_mean(s["z_ave"]) / r, color=colour, lw=1.4, ls="--")
+        t, layers = job["series"]["time"], job["layers"]
+        ax.plot(t, layers["z_big"], color=colour, lw=2.0)
+        ax.plot(t, layers["z_ave"], color=colour, lw=0.6, alpha=0.5)
+        ax.plot(t, layers["z_ave_running"], color=colour, lw=1.4, ls="--")
         handles.append(Line2D([], [], color=colour, lw=2.0,
                               label=job["label"] + ("" if job["complete"] else " (unfinished)")))
     styles = [Line2D([], [], color="k", lw=2.0, label=r"$z_{big}$"),

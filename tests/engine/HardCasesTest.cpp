@@ -272,7 +272,7 @@ TEST(HardCases, TenTimesDenserIntruder) {
 TEST(HardCases, SizeRatioTen) {
   Scene scene = small_bed(300);
   scene.container.radius = 0.01;
-  scene.bed.intruders[0].radius = 10 * 0.5 * (scene.bed.radius_min + scene.bed.radius_max);
+  scene.bed.intruders[0].radius = 10 * scene.bed.mean_small_radius();
   ASSERT_TRUE(check_scene(scene).empty()) << check_scene(scene).front();
   const SettledBed bed = settle(scene);
   Simulation sim(scene, bed.particles);

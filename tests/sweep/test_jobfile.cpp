@@ -12,6 +12,7 @@
 #include <sstream>
 #include <unistd.h>
 
+#include "Hdf5.h"
 #include "JobFile.h"
 
 namespace segsweep {
@@ -114,6 +115,32 @@ TEST_F(JobFileTest, RotatingGearStateRestoresBitwise) {
   EXPECT_EQ(back.checkpoint->neighbor_reference, record.checkpoint->neighbor_reference);
   EXPECT_EQ(back.checkpoint->particles.position_derivatives.size(), 3u);
   EXPECT_EQ(back.checkpoint->particles.omega_derivatives.size(), 4u);
+}
+
+// Beside the sampled heights in metres the file holds the paper's running time
+// average of z_ave and the heights in layers, so a reader needs no formula of its own.
+TEST_F(JobFileTest, SeriesHoldsRunningAverageAndHeightsInLayers) {
+  JobRecord record = some_record(0);
+  record.mean_small_radius = 7.5e-4;
+  write_job_file(job(), record);
+  hdf5::File file(H5Fopen(job().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), {job(), "/"}, "opening");
+  const hdf5::Node series = hdf5::Node::root(file, job()).open_group("series");
+  const hdf5::Node layers = series.open_group("layers");
+  const std::vector<double> running = series.read_array<double>("z_ave_running");
+  const std::vector<double> running_layers = layers.read_array<double>("z_ave_running");
+  const std::vector<double> z_big = layers.read_array<double>("z_big");
+  const std::vector<double> z_top = layers.read_array<double>("z_top");
+  ASSERT_EQ(running.size(), record.series.size());
+  ASSERT_EQ(z_big.size(), record.series.size());
+  double sum = 0;
+  for (std::size_t k = 0; k < record.series.size(); ++k) {
+    const Observation& o = record.series[k];
+    sum += o.z_ave;
+    EXPECT_NEAR(running[k], sum / double(k + 1), 1e-15 * sum);
+    EXPECT_NEAR(running_layers[k], running[k] / 7.5e-4, 1e-12);
+    EXPECT_NEAR(z_big[k], o.z_big / 7.5e-4, 1e-12);
+    EXPECT_NEAR(z_top[k], o.z_top / 7.5e-4, 1e-12);
+  }
 }
 
 TEST_F(JobFileTest, StateWithoutRotationKeepsNoOmega) {

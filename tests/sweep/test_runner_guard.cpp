@@ -28,7 +28,8 @@ TEST_F(RunnerTest, AJobThatLeavesPhysicsFailsWithAReasonAndTheSweepGoesOn) {
   EXPECT_EQ(failed.state, JobState::failed);
   EXPECT_NE(failed.reason.find("overlap"), std::string::npos) << failed.reason;
   EXPECT_NE(failed.reason.find("step"), std::string::npos) << failed.reason;
-  EXPECT_NE(failed.reason.find("dt ="), std::string::npos) << failed.reason;
+  // The remedy is the material: a time step that resolves every contact is not the cause.
+  EXPECT_NE(failed.reason.find("raise the grain and wall moduli"), std::string::npos) << failed.reason;
 
   const Outcome status = cli({"status", tree.root().string()});
   EXPECT_NE(status.all().find("1 done"), std::string::npos) << status.all();
