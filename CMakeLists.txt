@@ -16,8 +16,10 @@ option(SEGSWEEP_TESTS "Build the GoogleTest suites" ON)
 
 # Bitwise determinism across thread counts and restarts relies on IEEE
 # arithmetic exactly as written: no fast-math, no FMA contraction chosen by
-# the compiler differently in different instantiations.
-add_compile_options(-Wall -Wextra -ffp-contract=off)
+# the compiler differently in different instantiations. sqrt need not set errno
+# and FP exceptions are not trapped, so the contact law may run in SIMD lanes;
+# neither changes a result.
+add_compile_options(-Wall -Wextra -ffp-contract=off -fno-math-errno -fno-trapping-math)
 if(SEGSWEEP_NATIVE)
   add_compile_options(-march=native)
 endif()

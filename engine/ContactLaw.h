@@ -33,13 +33,17 @@ using Vec3 = Eigen::Vector3d;
   return std::max(elastic - gamma_n * reduced_mass * normal_speed, floor);
 }
 
-// Viscous shear capped by Coulomb friction; zero when the surfaces do not slide.
+// S = −s V: viscous shear, s = γ_s m_ij, capped by Coulomb friction, s ≤ μ|N| / |V|;
+// zero when the surfaces do not slide. Scalar, so that SIMD loops share it.
+[[gnu::always_inline]] inline double shear_scale(double sliding_speed, double gamma_s, double reduced_mass,
+                                                 double friction, double normal) {
+  const double magnitude = std::min(gamma_s * reduced_mass * sliding_speed, friction * std::abs(normal));
+  return sliding_speed > 0 ? magnitude / sliding_speed : 0.0;
+}
+
 [[gnu::always_inline]] inline Vec3 shear_force(const Vec3& surface_velocity, double gamma_s, double reduced_mass,
                         double friction, double normal) {
-  const double speed = surface_velocity.norm();
-  const double magnitude = std::min(gamma_s * reduced_mass * speed, friction * std::abs(normal));
-  const double scale = speed > 0 ? magnitude / speed : 0.0;
-  return -scale * surface_velocity;
+  return -shear_scale(surface_velocity.norm(), gamma_s, reduced_mass, friction, normal) * surface_velocity;
 }
 
 // Tangential part of the relative velocity of the surfaces at the contact.
