@@ -48,8 +48,18 @@ std::string spec_hash(const nlohmann::json& spec) {
 
 }  // namespace
 
+// A job is its id; the label only helps a reader. A folder made under another
+// label (before the spec gained an axis, say) holds the same job and is reused.
 fs::path ResultsTree::job_dir(const Job& job) const {
-  return root_ / "jobs" / ((job.label.empty() ? std::string("job") : job.label) + "__" + job.id);
+  const fs::path jobs = root_ / "jobs";
+  const fs::path named = jobs / ((job.label.empty() ? std::string("job") : job.label) + "__" + job.id);
+  if (fs::exists(named) || !fs::exists(jobs)) return named;
+  const std::string suffix = "__" + job.id;
+  for (const auto& entry : fs::directory_iterator(jobs)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.is_directory() && name.size() > suffix.size() && name.ends_with(suffix)) return entry.path();
+  }
+  return named;
 }
 
 void ResultsTree::prepare(const nlohmann::json& resolved_spec, const std::vector<Job>& jobs) const {

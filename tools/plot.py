@@ -5,12 +5,14 @@ regime map, as PNGs in results/<name>/plots/.
     /usr/bin/python3 tools/plot.py results/<name> [--out DIR] [--include-unfinished]
 
 Writes (sizes in pixels are fixed, so figures line up in reports):
-  timeseries.png  (1200 x 720)  z_big (thick) and z_ave (thin) in layers, i.e.
+  timeseries.png  (1200 x 720)  z_big (thick) and z_ave (thin), each averaged
+                  over every period of the vibration, in layers, i.e.
                   height / <R_small> with <R_small> = (radius_min + radius_max)/2,
                   against shaking time, one colour per job; the running time
                   average of z_ave as the paper defines it,
                   (1/tau) sum_{t<=tau} z_ave(t), dashed.
-  rank.png        (1200 x 540)  the intruder's rank p against time, with the
+  rank.png        (1200 x 540)  the intruder's rank p (mean over each period)
+                  against time, with the
                   regime thresholds of the spec's analysis settings.
                   With more than 8 jobs: one pair per seed, timeseries_seed<k>.png
                   and rank_seed<k>.png.
@@ -136,18 +138,35 @@ def sort_key(job):
     return (run.get("frequency", 0), run.get("amplitude", 0), job["label"])
 
 
+def period_means(job, values):
+    """Means over each whole period of the vibration, at the periods' centres:
+    sampled every millisecond, heights trace every bounce, and one curve per
+    job is then a band; the paper's figures show the drift, not the bounces."""
+    t = job["series"]["time"]
+    vibration = job["parameters"]["scene"].get("vibration", {})
+    frequency = vibration.get("frequency", 0) if job["parameters"]["scene"].get("switches", {}).get("vibration", True) else 0
+    if not frequency or len(t) < 2:
+        return t, values
+    period = np.floor(t * frequency + 1e-9).astype(int)
+    whole = period < period[-1]  # the last period may be cut short
+    counts = np.bincount(period[whole])
+    sums = np.bincount(period[whole], weights=values[whole])
+    keep = counts > 0
+    return (np.nonzero(keep)[0] + 0.5) / frequency, sums[keep] / counts[keep]
+
+
 def plot_timeseries(jobs, title, path):
     fig, ax = plt.subplots(figsize=TIMESERIES_SIZE, dpi=DPI, layout="constrained")
     handles = []
     for job, colour in zip(jobs, colours(len(jobs))):
         t, layers = job["series"]["time"], job["layers"]
-        ax.plot(t, layers["z_big"], color=colour, lw=2.0)
-        ax.plot(t, layers["z_ave"], color=colour, lw=0.6, alpha=0.5)
+        ax.plot(*period_means(job, layers["z_big"]), color=colour, lw=2.0)
+        ax.plot(*period_means(job, layers["z_ave"]), color=colour, lw=0.6, alpha=0.6)
         ax.plot(t, layers["z_ave_running"], color=colour, lw=1.4, ls="--")
         handles.append(Line2D([], [], color=colour, lw=2.0,
                               label=job["label"] + ("" if job["complete"] else " (unfinished)")))
-    styles = [Line2D([], [], color="k", lw=2.0, label=r"$z_{big}$"),
-              Line2D([], [], color="k", lw=0.6, alpha=0.5, label=r"$z_{ave}$"),
+    styles = [Line2D([], [], color="k", lw=2.0, label=r"$z_{big}$, mean over each period"),
+              Line2D([], [], color="k", lw=0.6, alpha=0.6, label=r"$z_{ave}$, mean over each period"),
               Line2D([], [], color="k", lw=1.4, ls="--", label=r"$z_{ave}$ averaged over elapsed time")]
     first = ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, title="job")
     ax.add_artist(first)
@@ -164,8 +183,7 @@ def plot_timeseries(jobs, title, path):
 def plot_rank(jobs, title, path):
     fig, ax = plt.subplots(figsize=RANK_SIZE, dpi=DPI, layout="constrained")
     for job, colour in zip(jobs, colours(len(jobs))):
-        s = job["series"]
-        ax.plot(s["time"], s["rank"], color=colour, lw=1.2,
+        ax.plot(*period_means(job, job["series"]["rank"]), color=colour, lw=1.2,
                 label=job["label"] + ("" if job["complete"] else " (unfinished)"))
     analysis = jobs[0]["parameters"].get("analysis", {})
     for key, style, meaning in (("bottom_max_rank", ":", "bottom: max p below"),

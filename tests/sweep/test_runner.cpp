@@ -306,6 +306,30 @@ TEST_F(RunnerTest, ChangedSpecUnderTheSameNameAddsJobsAndKeepsTheOldOnes) {
             (std::vector<double>{30, 40}));
 }
 
+// A spec that gains a seed axis keeps its finished job: the job is its id (the
+// same resolved parameters), whatever label its folder was made under.
+TEST_F(RunnerTest, AddingASeedAxisReusesTheFinishedJob) {
+  const fs::path one_seed = write_spec(tiny_spec("seeded", 0.05, {frequencies({30})}), "v1.json");
+  const fs::path two_seeds = write_spec(tiny_spec("seeded", 0.05, {frequencies({30}), seeds({1, 2})}), "v2.json");
+  const ResultsTree tree(results("r", "seeded"));
+  ASSERT_EQ(run(one_seed, "r").code, 0);
+  const Job first = jobs_of(one_seed).at(0);
+  const fs::path folder = tree.job_dir(first);
+  const auto before = snapshot_tree(folder);
+
+  const Outcome second = run(two_seeds, "r");
+  ASSERT_EQ(second.code, 0) << second.all();
+  EXPECT_TRUE(contains(second.err, "1 already done, 1 to run")) << second.err;
+  const std::vector<Job> jobs = jobs_of(two_seeds);
+  ASSERT_EQ(jobs.size(), 2u);
+  const Job& same = jobs[0].id == first.id ? jobs[0] : jobs[1];
+  ASSERT_EQ(same.id, first.id) << "seed 1 is the default seed: the same resolved parameters";
+  EXPECT_NE(same.label, first.label);
+  EXPECT_EQ(tree.job_dir(same), folder);
+  EXPECT_TRUE(snapshot_tree(folder) == before) << "the finished job was rewritten";
+  EXPECT_EQ(std::distance(fs::directory_iterator(tree.root() / "jobs"), fs::directory_iterator{}), 2);
+}
+
 // 9. -----------------------------------------------------------------------
 
 TEST_F(RunnerTest, ValidateNamesTheJsonPathOfAnUnknownKey) {
