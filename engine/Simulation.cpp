@@ -1,11 +1,14 @@
 #include "Simulation.h"
 
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <utility>
+#include <vector>
 
 #include "GearIntegrator.h"
 #include "VerletIntegrator.h"
@@ -149,11 +152,14 @@ void Simulation::accelerate(double at_time) {
       WallMotion::at<E::vibration>(scene_.vibration, at_time), acceleration_, angular_acceleration_);
 }
 
-// One parallel region a step: the pair forces, a barrier, then each thread
-// gathers, corrects and predicts its own block and measures its largest
-// displacement since the last neighbour build (max is exact, so the rebuild
-// schedule ignores the thread count). Synchronisation dominates a step of a
-// thousand particles on two cores, so the step has as few barriers as it can.
+// One parallel region from one neighbour build to the next, two barriers a
+// step: after the pair forces (partners read them), and after each thread has
+// gathered, corrected and predicted its own block and noted its largest
+// displacement since the build. Every thread then reads every thread's
+// displacement and takes the same decision: go on, or leave the region for a
+// rebuild (max is exact, so the rebuild schedule ignores the thread count).
+// Synchronisation dominates a step of a thousand particles on two cores, so a
+// step has no more barriers than the data needs and no fork or join.
 template <class Integrator, class E>
 void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   if (steps <= 0) return;
@@ -182,24 +188,42 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
     integrator.template predict<E::rotation>(q, begin, end);
     worst = moved2(begin, end);
   }
-  for (std::int64_t s = 0; s < steps; ++s) {
+  const std::int64_t last = step_ + steps;
+  std::vector<double> moved(omp_get_max_threads());
+  while (step_ < last) {
     if (worst > limit) rebuild_neighbors();
-    const WallMotion wall = WallMotion::at<E::vibration>(scene_.vibration, double(step_ + 1) * scene_.time_step);
     const ForceParameters& k = force_parameters();
-    const bool last = s + 1 == steps;
-    worst = 0;
-#pragma omp parallel reduction(max : worst)
-    accelerate_in_region<E::gravity, E::rotation, E::grain_friction, E::wall_friction, E::lateral_wall,
-                         E::periodic_sides>(
-        particles_, neighbors_, k, pairs_, wall, acceleration_, angular_acceleration_, [&](int begin, int end) {
-          if (last) {
-            integrator.template correct<E::rotation, false>(q, begin, end, acceleration, angular);
-          } else {
-            integrator.template correct<E::rotation, true>(q, begin, end, acceleration, angular);
-            worst = moved2(begin, end);
-          }
-        });
-    ++step_;
+    const std::int64_t first = step_;
+    std::int64_t reached = first;
+#pragma omp parallel
+    {
+      const int t = omp_get_thread_num(), threads = omp_get_num_threads();
+      for (std::int64_t step = first; step < last;) {
+        const WallMotion wall = WallMotion::at<E::vibration>(scene_.vibration, double(step + 1) * scene_.time_step);
+        const bool final = step + 1 == last;
+        accelerate_in_region<E::gravity, E::rotation, E::grain_friction, E::wall_friction, E::lateral_wall,
+                             E::periodic_sides>(
+            particles_, neighbors_, k, pairs_, wall, acceleration_, angular_acceleration_,
+            [&](int begin, int end) {
+              if (final) {
+                integrator.template correct<E::rotation, false>(q, begin, end, acceleration, angular);
+                moved[t] = 0;
+              } else {
+                integrator.template correct<E::rotation, true>(q, begin, end, acceleration, angular);
+                moved[t] = moved2(begin, end);
+              }
+            });
+        ++step;
+#pragma omp barrier
+        const double farthest = *std::max_element(moved.begin(), moved.begin() + threads);
+        if (farthest > limit || step == last) {
+#pragma omp master
+          reached = step, worst = farthest;
+          break;
+        }
+      }
+    }
+    step_ = reached;
   }
 }
 
