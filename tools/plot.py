@@ -157,9 +157,10 @@ def period_means(job, values):
 
 def plot_timeseries(jobs, title, path):
     fig, ax = plt.subplots(figsize=TIMESERIES_SIZE, dpi=DPI, layout="constrained")
-    handles = []
+    handles, tops = [], [1.0]
     for job, colour in zip(jobs, colours(len(jobs))):
         t, layers = job["series"]["time"], job["layers"]
+        tops += [np.percentile(period_means(job, layers[name])[1], 98) for name in ("z_big", "z_ave")]
         ax.plot(*period_means(job, layers["z_big"]), color=colour, lw=2.0)
         ax.plot(*period_means(job, layers["z_ave"]), color=colour, lw=0.6, alpha=0.6)
         ax.plot(t, layers["z_ave_running"], color=colour, lw=1.4, ls="--")
@@ -174,7 +175,9 @@ def plot_timeseries(jobs, title, path):
     ax.set_xlabel("time t [s]")
     ax.set_ylabel(r"height / $\langle R_{small}\rangle$  [layers]")
     ax.set_title(title)
-    ax.set_ylim(bottom=0)
+    # The first throw of a strongly shaken bed would set the scale: the
+    # heights' 98th percentiles do, and the throw runs off the top.
+    ax.set_ylim(0, 1.15 * max(tops))
     ax.grid(alpha=0.3)
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
