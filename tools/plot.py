@@ -79,14 +79,16 @@ def text(value):
 
 
 def job_folders(root):
+    """(folder, label) of each job. The manifest's label is the latest spec's;
+    a folder keeps the label it was made under (a job is its id)."""
     manifest = root / "manifest.json"
     if manifest.exists():
         entries = json.loads(manifest.read_text())
-        return [root / e["folder"] for e in entries]
-    return sorted(p for p in (root / "jobs").glob("*") if p.is_dir())
+        return [(root / e["folder"], e["label"]) for e in entries]
+    return [(p, p.name.rsplit("__", 1)[0]) for p in sorted((root / "jobs").glob("*")) if p.is_dir()]
 
 
-def read_job(folder):
+def read_job(folder, label):
     """The job's series and parameters, or None when it has no job file."""
     file = folder / "job.h5"
     if not file.exists():
@@ -101,7 +103,6 @@ def read_job(folder):
         layers = in_layers(group, parameters["scene"]["bed"])
         complete = int(h5.attrs.get("complete", 0)) == 1
     bed = parameters["scene"]["bed"]
-    label = folder.name.rsplit("__", 1)[0]
     return {
         "folder": folder,
         "label": label,
@@ -310,8 +311,8 @@ def make_plots(root, out, include_unfinished=False):
     if not (root / "jobs").is_dir():
         raise PlotError(f"{root}: not a segsweep results folder (no jobs/); run a spec first: segsweep run SPEC")
     jobs, unfinished = [], 0
-    for folder in job_folders(root):
-        job = read_job(folder)
+    for folder, label in job_folders(root):
+        job = read_job(folder, label)
         if job is None:
             continue
         if not job["complete"]:
