@@ -44,12 +44,17 @@ std::optional<std::string> inconsistency(const Particles& particles) {
 // ---- series --------------------------------------------------------------
 
 template <class T>
-void write_column(const Node& group, const std::string& name, const std::vector<Observation>& series,
-                  T Observation::*field) {
+std::vector<T> column_of(const std::vector<Observation>& series, T Observation::*field) {
   std::vector<T> column;
   column.reserve(series.size());
   for (const Observation& o : series) column.push_back(o.*field);
-  group.write_array(name, column, Extent::extendible);
+  return column;
+}
+
+template <class T>
+void write_column(const Node& group, const std::string& name, const std::vector<Observation>& series,
+                  T Observation::*field) {
+  group.write_array(name, column_of(series, field), Extent::extendible);
 }
 
 template <class T>
@@ -88,27 +93,20 @@ void write_layers(const Node& series_group, const std::vector<Observation>& seri
                   const std::vector<double>& z_ave_running) {
   const Node group = series_group.create_group("layers");
   group.write_real_attribute("mean_small_radius", radius);
-  auto in_layers = [&](std::vector<double> heights) {
+  auto write_in_layers = [&](const char* name, std::vector<double> heights) {
     for (double& h : heights) h /= radius;
-    return heights;
+    group.write_array(name, heights, Extent::extendible);
   };
-  auto column = [&](double Observation::*field) {
-    std::vector<double> heights;
-    for (const Observation& o : series) heights.push_back(o.*field);
-    return in_layers(std::move(heights));
-  };
-  group.write_array("z_big", column(&Observation::z_big), Extent::extendible);
-  group.write_array("z_ave", column(&Observation::z_ave), Extent::extendible);
-  group.write_array("z_ave_running", in_layers(z_ave_running), Extent::extendible);
-  group.write_array("z_top", column(&Observation::z_top), Extent::extendible);
+  write_in_layers("z_big", column_of(series, &Observation::z_big));
+  write_in_layers("z_ave", column_of(series, &Observation::z_ave));
+  write_in_layers("z_ave_running", z_ave_running);
+  write_in_layers("z_top", column_of(series, &Observation::z_top));
 }
 
 void write_series(const Node& root, const std::vector<Observation>& series, double mean_small_radius) {
   const Node group = root.create_group("series");
   for_each_field([&](const char* name, auto field) { write_column(group, name, series, field); });
-  std::vector<double> z_ave;
-  for (const Observation& o : series) z_ave.push_back(o.z_ave);
-  const std::vector<double> z_ave_running = running_mean(z_ave);
+  const std::vector<double> z_ave_running = running_mean(column_of(series, &Observation::z_ave));
   group.write_array("z_ave_running", z_ave_running, Extent::extendible);
   write_layers(group, series, mean_small_radius, z_ave_running);
 }
