@@ -7,6 +7,7 @@
 // The scaled corrector r_k += c_k Δr_n becomes, unscaled, d^k y += c_k k!/dt^k Δr_n,
 // with Δr_2 = dt²/2 Δa for translation and Δr_1 = dt ΔΩ̇ for rotation.
 
+#include "HotLoop.h"
 #include "Particles.h"
 #include "Scene.h"
 
@@ -88,7 +89,7 @@ class GearIntegrator {
   // Restrict-qualified parameters and coefficients by value let the loop
   // vectorize without alias checks.
   template <int Target, bool Correct, bool Predict>
-  static void step(const Coefficients c, double* __restrict y0, double* __restrict y1,
+  SEGSWEEP_HOT_LOOP static void step(const Coefficients c, double* __restrict y0, double* __restrict y1,
                    double* __restrict y2, double* __restrict y3, double* __restrict y4,
                    const double* __restrict target, int begin, int end) {
     for (int i = begin; i < end; ++i) {

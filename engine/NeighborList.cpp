@@ -101,7 +101,7 @@ void NeighborList::build(const Particles& p, const Vec3Array& r) {
   scan_intruders(p, r, grid);
   scan_grains(p, r, grid);
   std::copy(intruder_partners_.begin(), intruder_partners_.end(), partners_.begin() + offsets_[grains]);
-  index_reverse(n);
+  index_neighbors(n);
 
   reference_ = r;
   ++builds_;
@@ -109,14 +109,23 @@ void NeighborList::build(const Particles& p, const Vec3Array& r) {
 
 // Small grains scan their own cell for partners of higher index and the 13
 // cells of the forward half shell for all partners, so each pair is found once,
-// by its owner. Threads fill their own static blocks, then copy them in
-// block order: the lists do not depend on the thread count.
+// by its owner. Cells are visited in order, reading the grains' coordinates
+// copied in cell order, so that neighbouring cells are read contiguously;
+// threads take contiguous runs of cells, and each grain's partners are sorted,
+// so the lists do not depend on the thread count or on the visiting order.
 void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Grid& grid) {
   const int grains = int(p.grain_count);
   const int n = int(p.size());
-  static constexpr int forward[14][3] = {{0, 0, 0},  {1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},
-                                         {-1, -1, 1}, {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},
-                                         {1, 0, 1},  {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
+  const int cells = int(cell_start_.size()) - 1;
+  static constexpr int forward[13][3] = {{1, 0, 0},   {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},  {-1, -1, 1},
+                                         {0, -1, 1},  {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},  {1, 0, 1},
+                                         {-1, 1, 1},  {0, 1, 1},  {1, 1, 1}};
+  sorted_.resize(grains);
+  sorted_radius_.resize(grains);
+  for (int k = 0; k < grains; ++k) {
+    const int i = cell_items_[k];
+    sorted_.x[k] = r.x[i], sorted_.y[k] = r.y[i], sorted_.z[k] = r.z[i], sorted_radius_[k] = p.radius[i];
+  }
   offsets_.assign(n + 1, 0);
 #pragma omp parallel
   {
@@ -125,11 +134,18 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
     block_partners_.resize(threads);
     std::vector<int>& found = block_partners_[t];
     found.clear();
-    const int begin = int(std::int64_t(grains) * t / threads);
-    const int end = int(std::int64_t(grains) * (t + 1) / threads);
-    for (int i = begin; i < end; ++i) {
-      const std::size_t first = found.size();
-      const int home[3] = {grid.index(0, r.x[i]), grid.index(1, r.y[i]), grid.index(2, r.z[i])};
+    auto first_cell = [&](int thread) {
+      const int grain = int(std::int64_t(grains) * thread / threads);
+      return int(std::lower_bound(cell_start_.begin(), cell_start_.end() - 1, grain) - cell_start_.begin());
+    };
+    const int cell_begin = first_cell(t), cell_end = t + 1 == threads ? cells : first_cell(t + 1);
+    const double *x = sorted_.x.data(), *y = sorted_.y.data(), *z = sorted_.z.data();
+    const double* radius = sorted_radius_.data();
+    for (int cell = cell_begin; cell < cell_end; ++cell) {
+      if (cell_start_[cell] == cell_start_[cell + 1]) continue;
+      const int home[3] = {cell % grid.count[0], cell / grid.count[0] % grid.count[1],
+                           cell / (grid.count[0] * grid.count[1])};
+      int shell[13], shell_size = 0;
       for (const auto& step : forward) {
         int c[3];
         bool inside = true;
@@ -138,23 +154,27 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
           if (grid.periodic(a)) c[a] = (c[a] + grid.count[a]) % grid.count[a];
           else inside = inside && c[a] >= 0 && c[a] < grid.count[a];
         }
-        if (!inside) continue;
-        const int cell = grid.flat(c[0], c[1], c[2]);
-        const bool own = step[0] == 0 && step[1] == 0 && step[2] == 0;
-        for (int k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
-          const int j = cell_items_[k];
-          if (own && j <= i) continue;
-          const double dx = grid.minimum_image(0, r.x[i] - r.x[j]);
-          const double dy = grid.minimum_image(1, r.y[i] - r.y[j]);
-          const double dz = r.z[i] - r.z[j];
-          const double reach = p.radius[i] + p.radius[j] + skin_;
-          if (dx * dx + dy * dy + dz * dz < reach * reach) found.push_back(j);
-        }
+        if (inside) shell[shell_size++] = grid.flat(c[0], c[1], c[2]);
       }
-      found.insert(found.end(), grain_intruders_.begin() + grain_intruder_offsets_[i],
-                   grain_intruders_.begin() + grain_intruder_offsets_[i + 1]);
-      std::sort(found.begin() + long(first), found.end());
-      offsets_[i + 1] = int(found.size() - first);
+      for (int k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
+        const int i = cell_items_[k];
+        const std::size_t first = found.size();
+        auto scan = [&](int from, int to) {
+          for (int m = from; m < to; ++m) {
+            const double dx = grid.minimum_image(0, x[k] - x[m]);
+            const double dy = grid.minimum_image(1, y[k] - y[m]);
+            const double dz = z[k] - z[m];
+            const double reach = radius[k] + radius[m] + skin_;
+            if (dx * dx + dy * dy + dz * dz < reach * reach) found.push_back(cell_items_[m]);
+          }
+        };
+        scan(k + 1, cell_start_[cell + 1]);  // own cell: higher indices only
+        for (int s = 0; s < shell_size; ++s) scan(cell_start_[shell[s]], cell_start_[shell[s] + 1]);
+        found.insert(found.end(), grain_intruders_.begin() + grain_intruder_offsets_[i],
+                     grain_intruders_.begin() + grain_intruder_offsets_[i + 1]);
+        std::sort(found.begin() + long(first), found.end());
+        offsets_[i + 1] = int(found.size() - first);
+      }
     }
 #pragma omp barrier
 #pragma omp single
@@ -164,7 +184,13 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
       std::partial_sum(offsets_.begin(), offsets_.end(), offsets_.begin());
       partners_.resize(offsets_[n]);
     }
-    std::copy(found.begin(), found.end(), partners_.begin() + offsets_[begin]);
+    auto next = found.begin();
+    for (int k = cell_start_[cell_begin]; k < cell_start_[cell_end]; ++k) {
+      const int i = cell_items_[k];
+      const int count = offsets_[i + 1] - offsets_[i];
+      std::copy(next, next + count, partners_.begin() + offsets_[i]);
+      next += count;
+    }
   }
 }
 
@@ -209,15 +235,22 @@ void NeighborList::scan_intruders(const Particles& p, const Vec3Array& r, const 
                    grain_intruder_offsets_.begin());
 }
 
-// Pairs are stored by ascending owner, so filling by pair index lists each
-// particle's reverse pairs by ascending owner too.
-void NeighborList::index_reverse(int n) {
-  reverse_offsets_.assign(n + 1, 0);
-  for (int j : partners_) ++reverse_offsets_[j + 1];
-  std::partial_sum(reverse_offsets_.begin(), reverse_offsets_.end(), reverse_offsets_.begin());
-  reverse_pairs_.resize(partners_.size());
-  std::vector<int> fill(reverse_offsets_.begin(), reverse_offsets_.end() - 1);
-  for (int pair = 0; pair < int(partners_.size()); ++pair) reverse_pairs_[fill[partners_[pair]]++] = pair;
+// Pairs are stored by ascending owner, so filling the owners' slots by pair
+// index lists them ascending too.
+void NeighborList::index_neighbors(int n) {
+  neighbor_offsets_.assign(n + 1, 0);
+  for (int i = 0; i < n; ++i) neighbor_offsets_[i + 1] = offsets_[i + 1] - offsets_[i];
+  for (int j : partners_) ++neighbor_offsets_[j + 1];
+  std::partial_sum(neighbor_offsets_.begin(), neighbor_offsets_.end(), neighbor_offsets_.begin());
+  neighbors_.resize(2 * partners_.size());
+  std::vector<int> fill(n);
+  for (int i = 0; i < n; ++i) {
+    std::copy(partners_.begin() + offsets_[i], partners_.begin() + offsets_[i + 1],
+              neighbors_.begin() + neighbor_offsets_[i]);
+    fill[i] = neighbor_offsets_[i] + offsets_[i + 1] - offsets_[i];
+  }
+  for (int i = 0; i < n; ++i)
+    for (int e = offsets_[i]; e < offsets_[i + 1]; ++e) neighbors_[fill[partners_[e]]++] = i;
 }
 
 }  // namespace segsweep

@@ -3,10 +3,12 @@
 // Intruders, however large, stay out of the grid: each one scans the cells its
 // reach covers, so the cells (and the cost per step) do not grow with R_big.
 //
-// Lists are half lists: each pair is listed once, under its owner, in
-// ascending partner order; reverse lists give, for each particle, the pairs in
-// which it is the partner, in ascending owner order. A particle's force is then gathered
-// in one fixed order from its pairs, whatever the thread count, without atomics.
+// Pairs are listed once, under their owner, in ascending partner order (the
+// half lists, for whatever visits each pair once). Each particle's neighbours
+// are listed too, in the order its force sums them: the partners it owns, then
+// the owners it is partner of, each ascending. A thread then computes the
+// forces on its own particles alone, in one fixed order whatever the thread
+// count, without atomics.
 
 #include <vector>
 
@@ -28,8 +30,8 @@ class NeighborList {
   std::size_t pair_count() const { return partners_.size(); }
   const std::vector<int>& offsets() const { return offsets_; }
   const std::vector<int>& partners() const { return partners_; }
-  const std::vector<int>& reverse_offsets() const { return reverse_offsets_; }
-  const std::vector<int>& reverse_pairs() const { return reverse_pairs_; }
+  const std::vector<int>& neighbor_offsets() const { return neighbor_offsets_; }
+  const std::vector<int>& neighbors() const { return neighbors_; }
   // Positions at the last build; part of the state, since they decide the next rebuild.
   const Vec3Array& reference() const { return reference_; }
   long builds() const { return builds_; }
@@ -39,11 +41,13 @@ class NeighborList {
   void scan_intruders(const Particles& particles, const Vec3Array& at, const Grid& grid);
   void scan_grains(const Particles& particles, const Vec3Array& at, const Grid& grid);
 
-  void index_reverse(int particle_count);
+  void index_neighbors(int particle_count);
 
   double skin_, side_;
-  std::vector<int> offsets_, partners_, reverse_offsets_, reverse_pairs_;
+  std::vector<int> offsets_, partners_, neighbor_offsets_, neighbors_;
   std::vector<int> cell_start_, cell_items_, cell_of_;
+  Vec3Array sorted_;  // grain coordinates and radii in cell order
+  std::vector<double> sorted_radius_;
   std::vector<std::vector<int>> block_partners_;  // per thread, reused across builds
   // Intruder partners of each small grain, and of each intruder the intruders
   // of higher index (both CSR).

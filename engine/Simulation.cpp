@@ -101,7 +101,7 @@ Simulation::Simulation(const Scene& scene, SimulationState state)
     throw std::invalid_argument("saved state does not match the scene's integrator and effects");
   prepare_arrays();
   neighbors_.build(particles_, state.neighbor_reference);
-  pairs_.prepare(particles_, neighbors_, force_parameters(), effects_.rotation);
+  contacts_.prepare(particles_, neighbors_, force_parameters(), effects_.rotation);
 }
 
 void Simulation::prepare_arrays() {
@@ -141,19 +141,19 @@ void Simulation::rebuild_neighbors() {
     wrap(particles_.position.y);
   }
   neighbors_.build(particles_, particles_.position);
-  pairs_.prepare(particles_, neighbors_, force_parameters(), effects_.rotation);
+  contacts_.prepare(particles_, neighbors_, force_parameters(), effects_.rotation);
 }
 
 template <class E>
 void Simulation::accelerate(double at_time) {
   compute_accelerations<E::gravity, E::rotation, E::grain_friction, E::wall_friction,
                         E::lateral_wall, E::periodic_sides>(
-      particles_, neighbors_, force_parameters(), pairs_,
+      particles_, neighbors_, force_parameters(), contacts_,
       WallMotion::at<E::vibration>(scene_.vibration, at_time), acceleration_, angular_acceleration_);
 }
 
 // One parallel region from one neighbour build to the next, two barriers a
-// step: after the pair forces (partners read them), and after each thread has
+// step: after the forces (every thread reads every position until then), and after each thread has
 // gathered, corrected and predicted its own block and noted its largest
 // displacement since the build. Every thread then reads every thread's
 // displacement and takes the same decision: go on, or leave the region for a
@@ -203,7 +203,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         const bool final = step + 1 == last;
         accelerate_in_region<E::gravity, E::rotation, E::grain_friction, E::wall_friction, E::lateral_wall,
                              E::periodic_sides>(
-            particles_, neighbors_, k, pairs_, wall, acceleration_, angular_acceleration_,
+            particles_, neighbors_, k, contacts_, wall, acceleration_, angular_acceleration_,
             [&](int begin, int end) {
               if (final) {
                 integrator.template correct<E::rotation, false>(q, begin, end, acceleration, angular);

@@ -57,7 +57,7 @@ class Simulation {
   NeighborList neighbors_;
   std::vector<double> inv_radius_;
   ForceParameters force_parameters_;
-  PairData pairs_;
+  ContactData contacts_;
   Vec3Array acceleration_, angular_acceleration_;
   std::int64_t step_ = 0;
 };

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "HotLoop.h"
 #include "Particles.h"
 
 namespace segsweep {
@@ -32,7 +33,7 @@ class VerletIntegrator {
 
   // Half kick and drift: velocities to t + dt/2, positions to t + dt.
   template <bool Rotation>
-  void predict(const View& q, int begin, int end) const {
+  SEGSWEEP_HOT_LOOP void predict(const View& q, int begin, int end) const {
     for (int d = 0; d < 3; ++d) {
       double* __restrict x = q.x[d];
       double* __restrict v = q.v[d];
@@ -65,7 +66,7 @@ class VerletIntegrator {
   }
 
  private:
-  void kick(double* __restrict v, const double* __restrict a, int begin, int end) const {
+  SEGSWEEP_HOT_LOOP void kick(double* __restrict v, const double* __restrict a, int begin, int end) const {
     for (int i = begin; i < end; ++i) v[i] += half_ * a[i];
   }
 
