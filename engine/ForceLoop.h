@@ -212,12 +212,18 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, const NeighborList& list, co
       if constexpr (Rotation) moment += load(data.contact_moment, c);
     }
 
-    const Vec3 ri = load(p.position, i), vi = load(p.velocity, i);
+    // Most grains touch no wall: they read neither velocity nor spin, and a
+    // grain clear of the cylinder by a relative 1e-9 takes no square root
+    // (the exact test could not find it touching).
     const double radius_i = p.radius[i], inv_radius_i = k.inv_radius[i];
-    Vec3 spin_i = Vec3::Zero();
-    if constexpr (Rotation) spin_i = radius_i * load(p.omega, i);
-    const double floor_overlap = radius_i - (ri.z() - wall.z);
+    auto spin = [&] {
+      Vec3 s = Vec3::Zero();
+      if constexpr (Rotation) s = radius_i * load(p.omega, i);
+      return s;
+    };
+    const double floor_overlap = radius_i - (p.position.z[i] - wall.z);
     if (floor_overlap > 0) {
+      const Vec3 vi = load(p.velocity, i), spin_i = spin();
       const ContactResult c = contact_force<true, Rotation>(
           floor_overlap, Vec3(0, 0, 1), vi - wall_velocity, spin_i,
           contact::hertz_stiffness(k.wall.modulus, inv_radius_i, k.inv_wall_radius), 1.0 / p.inv_mass[i], k.wall,
@@ -225,11 +231,15 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, const NeighborList& list, co
       force += c.force, moment += c.shear_moment;
     }
     if constexpr (LateralWall) {
-      const double axial = std::sqrt(ri.x() * ri.x() + ri.y() * ri.y());
-      const double lateral_overlap = radius_i - (k.cylinder_radius - axial);
+      const double x = p.position.x[i], y = p.position.y[i];
+      const double axial2 = x * x + y * y;
+      const double clear = (k.cylinder_radius - radius_i) * (1 - 1e-9);
+      const double axial = axial2 > clear * clear ? std::sqrt(axial2) : 0.0;
+      const double lateral_overlap = axial2 > clear * clear ? radius_i - (k.cylinder_radius - axial) : -1.0;
       if (lateral_overlap > 0) {
+        const Vec3 vi = load(p.velocity, i), spin_i = spin();
         const ContactResult c = contact_force<WallFriction, Rotation>(
-            lateral_overlap, Vec3(-ri.x() / axial, -ri.y() / axial, 0), vi - wall_velocity, spin_i,
+            lateral_overlap, Vec3(-x / axial, -y / axial, 0), vi - wall_velocity, spin_i,
             contact::hertz_stiffness(k.wall.modulus, inv_radius_i, k.inv_wall_radius), 1.0 / p.inv_mass[i], k.wall,
             k.normal_floor);
         force += c.force, moment += c.shear_moment;
