@@ -235,22 +235,28 @@ void NeighborList::scan_intruders(const Particles& p, const Vec3Array& r, const 
                    grain_intruder_offsets_.begin());
 }
 
-// Pairs are stored by ascending owner, so filling the owners' slots by pair
-// index lists them ascending too.
+// Each particle's neighbours in ascending index: the partners it owns and
+// the owners it is partner of, two ascending runs (pairs are stored by
+// ascending owner), merged.
 void NeighborList::index_neighbors(int n) {
-  neighbor_offsets_.assign(n + 1, 0);
-  for (int i = 0; i < n; ++i) neighbor_offsets_[i + 1] = offsets_[i + 1] - offsets_[i];
-  for (int j : partners_) ++neighbor_offsets_[j + 1];
-  std::partial_sum(neighbor_offsets_.begin(), neighbor_offsets_.end(), neighbor_offsets_.begin());
-  neighbors_.resize(2 * partners_.size());
-  std::vector<int> fill(n);
-  for (int i = 0; i < n; ++i) {
-    std::copy(partners_.begin() + offsets_[i], partners_.begin() + offsets_[i + 1],
-              neighbors_.begin() + neighbor_offsets_[i]);
-    fill[i] = neighbor_offsets_[i] + offsets_[i + 1] - offsets_[i];
+  std::vector<int> owner_offsets(n + 1, 0);
+  for (int j : partners_) ++owner_offsets[j + 1];
+  std::partial_sum(owner_offsets.begin(), owner_offsets.end(), owner_offsets.begin());
+  std::vector<int> owners(partners_.size());
+  {
+    std::vector<int> fill(owner_offsets.begin(), owner_offsets.end() - 1);
+    for (int i = 0; i < n; ++i)
+      for (int e = offsets_[i]; e < offsets_[i + 1]; ++e) owners[fill[partners_[e]]++] = i;
   }
-  for (int i = 0; i < n; ++i)
-    for (int e = offsets_[i]; e < offsets_[i + 1]; ++e) neighbors_[fill[partners_[e]]++] = i;
+  neighbor_offsets_.resize(n + 1);
+  neighbors_.resize(2 * partners_.size());
+  neighbor_offsets_[0] = 0;
+  for (int i = 0; i < n; ++i) {
+    const auto end = std::merge(partners_.begin() + offsets_[i], partners_.begin() + offsets_[i + 1],
+                                owners.begin() + owner_offsets[i], owners.begin() + owner_offsets[i + 1],
+                                neighbors_.begin() + neighbor_offsets_[i]);
+    neighbor_offsets_[i + 1] = int(end - neighbors_.begin());
+  }
 }
 
 }  // namespace segsweep

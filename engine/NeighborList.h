@@ -5,16 +5,38 @@
 //
 // Pairs are listed once, under their owner, in ascending partner order (the
 // half lists, for whatever visits each pair once). Each particle's neighbours
-// are listed too, in the order its force sums them: the partners it owns, then
-// the owners it is partner of, each ascending. A thread then computes the
-// forces on its own particles alone, in one fixed order whatever the thread
-// count, without atomics.
+// are listed too, in ascending index, the order its force sums them: a
+// thread computes the forces on its own particles alone, without atomics, and
+// the sum does not depend on the thread count, on which particle of a pair
+// owns it, on the skin or on when the lists were built.
 
+#include <algorithm>
+#include <limits>
 #include <vector>
 
 #include "Particles.h"
 
 namespace segsweep {
+
+// How far particles have moved since the lists were built, as far as the lists
+// care: the largest displacement, and the box that bounds every displacement
+// vector. Both combine exactly (max and min), so any split into blocks gives
+// the same result.
+struct Displacement {
+  static constexpr double inf = std::numeric_limits<double>::infinity();
+  double largest2 = 0;
+  double low[3] = {inf, inf, inf}, high[3] = {-inf, -inf, -inf};
+
+  void include(double dx, double dy, double dz) {
+    largest2 = std::max(largest2, dx * dx + dy * dy + dz * dz);
+    low[0] = std::min(low[0], dx), low[1] = std::min(low[1], dy), low[2] = std::min(low[2], dz);
+    high[0] = std::max(high[0], dx), high[1] = std::max(high[1], dy), high[2] = std::max(high[2], dz);
+  }
+  void include(const Displacement& other) {
+    largest2 = std::max(largest2, other.largest2);
+    for (int a = 0; a < 3; ++a) low[a] = std::min(low[a], other.low[a]), high[a] = std::max(high[a], other.high[a]);
+  }
+};
 
 class NeighborList {
  public:
@@ -24,8 +46,15 @@ class NeighborList {
   // Builds the lists for the particles placed at `at` (their positions, or the
   // reference positions of a checkpoint, which reproduces the list exactly).
   void build(const Particles& particles, const Vec3Array& at);
-  // The lists hold until some particle has moved half the skin from reference().
-  double rebuild_displacement2() const { return 0.25 * skin_ * skin_; }
+  // The lists hold while no two particles can have closed in by the skin since
+  // reference(): their relative displacement is at most twice the largest
+  // displacement, and at most the diagonal of the displacements' bounding box
+  // (so a bed moving as one body, as in flight, keeps its lists).
+  bool holds(const Displacement& d) const {
+    double diagonal2 = 0;
+    for (int a = 0; a < 3; ++a) diagonal2 += (d.high[a] - d.low[a]) * (d.high[a] - d.low[a]);
+    return 4 * d.largest2 <= skin_ * skin_ || diagonal2 <= skin_ * skin_;
+  }
 
   std::size_t pair_count() const { return partners_.size(); }
   const std::vector<int>& offsets() const { return offsets_; }

@@ -154,10 +154,10 @@ void Simulation::accelerate(double at_time) {
 
 // One parallel region from one neighbour build to the next, two barriers a
 // step: after the forces (every thread reads every position until then), and after each thread has
-// gathered, corrected and predicted its own block and noted its largest
-// displacement since the build. Every thread then reads every thread's
-// displacement and takes the same decision: go on, or leave the region for a
-// rebuild (max is exact, so the rebuild schedule ignores the thread count).
+// gathered, corrected and predicted its own block and noted how far it moved
+// since the build. Every thread then reads every thread's displacement and
+// takes the same decision: go on, or leave the region for a rebuild (min and
+// max are exact, so the rebuild schedule ignores the thread count).
 // Synchronisation dominates a step of a thousand particles on two cores, so a
 // step has no more barriers than the data needs and no fork or join.
 template <class Integrator, class E>
@@ -169,29 +169,33 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
                                          acceleration_.z.data()};
   const double* const angular[3] = {angular_acceleration_.x.data(), angular_acceleration_.y.data(),
                                     angular_acceleration_.z.data()};
-  const double limit = neighbors_.rebuild_displacement2();
-  auto moved2 = [&](int begin, int end) {
+  auto displacement = [&](int begin, int end) {
     const Vec3Array& ref = neighbors_.reference();
     const Vec3Array& r = particles_.position;
-    double worst = 0;
-    for (int i = begin; i < end; ++i) {
-      const double dx = r.x[i] - ref.x[i], dy = r.y[i] - ref.y[i], dz = r.z[i] - ref.z[i];
-      worst = std::max(worst, dx * dx + dy * dy + dz * dz);
-    }
-    return worst;
+    Displacement d;
+    for (int i = begin; i < end; ++i) d.include(r.x[i] - ref.x[i], r.y[i] - ref.y[i], r.z[i] - ref.z[i]);
+    return d;
   };
-  double worst = 0;
-#pragma omp parallel reduction(max : worst)
+  std::vector<Displacement> moved(omp_get_max_threads());
+  auto lists_hold = [&](int threads) {
+    Displacement all;
+    for (int t = 0; t < threads; ++t) all.include(moved[t]);
+    return neighbors_.holds(all);
+  };
+  int used_threads = 1;
+#pragma omp parallel
   {
     int begin, end;
     thread_block(n, begin, end);
     integrator.template predict<E::rotation>(q, begin, end);
-    worst = moved2(begin, end);
+    moved[omp_get_thread_num()] = displacement(begin, end);
+#pragma omp master
+    used_threads = omp_get_num_threads();
   }
+  bool hold = lists_hold(used_threads);
   const std::int64_t last = step_ + steps;
-  std::vector<double> moved(omp_get_max_threads());
   while (step_ < last) {
-    if (worst > limit) rebuild_neighbors();
+    if (!hold) rebuild_neighbors();
     const ForceParameters& k = force_parameters();
     const std::int64_t first = step_;
     std::int64_t reached = first;
@@ -207,18 +211,18 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
             [&](int begin, int end) {
               if (final) {
                 integrator.template correct<E::rotation, false>(q, begin, end, acceleration, angular);
-                moved[t] = 0;
+                moved[t] = {};
               } else {
                 integrator.template correct<E::rotation, true>(q, begin, end, acceleration, angular);
-                moved[t] = moved2(begin, end);
+                moved[t] = displacement(begin, end);
               }
             });
         ++step;
 #pragma omp barrier
-        const double farthest = *std::max_element(moved.begin(), moved.begin() + threads);
-        if (farthest > limit || step == last) {
+        const bool holding = lists_hold(threads);
+        if (!holding || step == last) {
 #pragma omp master
-          reached = step, worst = farthest;
+          reached = step, hold = holding;
           break;
         }
       }

@@ -103,5 +103,55 @@ INSTANTIATE_TEST_SUITE_P(Beds, Determinism,
                                                 IntegratorKind::verlet}),
                          [](const auto& info) { return std::string(info.param.name); });
 
+// The neighbour lists are bookkeeping: a grain's force sums its contacts in
+// ascending index whatever was listed, so the skin and the rebuild schedule
+// change the cost, never the trajectory.
+class NeighborLists : public ::testing::Test {
+ protected:
+  void SetUp() override { omp_set_num_threads(1); }
+  void TearDown() override { omp_set_num_threads(2); }
+};
+
+TEST_F(NeighborLists, TrajectoryDoesNotDependOnTheSkin) {
+  const Case c{"cylinder_gear", ContainerKind::cylinder, IntegratorKind::gear};
+  const Scene narrow = shaken_scene(c);
+  Scene wide = narrow;
+  wide.skin = 2.4 * narrow.skin;
+  const Particles& bed = landed_bed(c);
+  Simulation a(narrow, bed), b(wide, bed);
+  a.advance(2000), b.advance(2000);
+  EXPECT_EQ(first_difference(a.particles(), b.particles()), "");
+  EXPECT_GT(a.neighbors().builds(), b.neighbors().builds() + 2);  // the schedules did differ
+}
+
+// A cube of grains in free flight, 2.5 mm apart, crossing 40 skins: moving as
+// one body it keeps its first lists; with one grain sent towards its
+// neighbour it must rebuild before they can meet.
+TEST_F(NeighborLists, BodyMovingAsOneKeepsItsLists) {
+  Scene scene;
+  scene.container.kind = ContainerKind::open;
+  scene.switches.gravity = false;
+  scene.switches.vibration = false;
+  scene.bed.intruders.clear();
+  Particles cube;
+  for (int ix = 0; ix < 4; ++ix)
+    for (int iy = 0; iy < 4; ++iy)
+      for (int iz = 0; iz < 4; ++iz) cube.add(1e-3, 2000, 2.5e-3 * ix, 2.5e-3 * iy, 0.1 + 2.5e-3 * iz);
+  cube.grain_count = cube.size();
+  for (std::size_t i = 0; i < cube.size(); ++i)
+    cube.velocity.x[i] = 0.6, cube.velocity.y[i] = -0.3, cube.velocity.z[i] = 1.5;
+  const std::int64_t steps = std::int64_t(41 * scene.skin / (1.5 * scene.time_step));
+
+  Simulation together(scene, cube);
+  together.advance(steps);
+  EXPECT_GT(together.particles().position.z[0] - cube.position.z[0], 40 * scene.skin);
+  EXPECT_EQ(together.neighbors().builds(), 1);
+
+  cube.velocity.x[0] += 0.05;  // towards the grain at x = 2.5 mm
+  Simulation apart(scene, cube);
+  apart.advance(steps);
+  EXPECT_GT(apart.neighbors().builds(), 1);
+}
+
 }  // namespace
 }  // namespace segsweep

@@ -372,24 +372,34 @@ Scene strongly_damped(IntegratorKind integrator, double gamma_dt) {
   return scene;
 }
 
-TEST(HardCases, StrongDampingStableAtGammaDtPointTwo) {
+// At the validator's damping bound each integrator stays physical on every
+// bed tried: no grain outruns the fall. Gear is not at γ·dt = 0.15 (grains
+// reach tens of m/s on most beds), which the validator once accepted.
+TEST(HardCases, StrongDampingStableAtTheValidatorsBound) {
   for (IntegratorKind integrator : {IntegratorKind::gear, IntegratorKind::verlet}) {
-    const Scene scene = strongly_damped(integrator, 0.2);
-    SCOPED_TRACE(integrator == IntegratorKind::gear ? "gear" : "verlet");
-    Particles bed = insert_bed(scene);
-    const double top = *std::max_element(bed.position.z.begin(), bed.position.z.end());
-    Simulation sim(scene, bed);
-    // Without vibration the fall is the only energy: Σ m g z(0).
-    double fall_energy = 0;
-    for (std::size_t i = 0; i < sim.particles().size(); ++i)
-      fall_energy += sim.particles().mass(i) * scene.gravity * sim.particles().position.z[i];
-    const Envelope e = run_checked(sim, std::llround((std::sqrt(2 * top / scene.gravity) + 0.05) / scene.time_step), 200);
-    report(integrator == IntegratorKind::gear ? "gamma dt 0.2 (gear)" : "gamma dt 0.2 (verlet)", e, fall_energy);
-    ASSERT_FALSE(e.failure) << *e.failure;
-    EXPECT_LT(e.max_overlap, HealthLimits{}.max_overlap);
-    EXPECT_LT(e.max_kinetic, fall_energy);
-    EXPECT_GT(e.min_height, 0);
+    const char* name = integrator == IntegratorKind::gear ? "gear" : "verlet";
+    for (std::uint64_t seed : {1, 2, 3}) {
+      Scene scene = strongly_damped(integrator, 0.99 * max_damping_per_step(integrator));
+      scene.bed.seed = seed;
+      SCOPED_TRACE(std::string(name) + " seed " + std::to_string(seed));
+      ASSERT_TRUE(check_scene(scene).empty()) << check_scene(scene).front();
+      Particles bed = insert_bed(scene);
+      const double top = *std::max_element(bed.position.z.begin(), bed.position.z.end());
+      Simulation sim(scene, bed);
+      // Without vibration the fall is the only energy: Σ m g z(0).
+      double fall_energy = 0;
+      for (std::size_t i = 0; i < sim.particles().size(); ++i)
+        fall_energy += sim.particles().mass(i) * scene.gravity * sim.particles().position.z[i];
+      const Envelope e =
+          run_checked(sim, std::llround((std::sqrt(2 * top / scene.gravity) + 0.05) / scene.time_step), 200);
+      report((std::string("damping at the bound (") + name + ")").c_str(), e, fall_energy);
+      ASSERT_FALSE(e.failure) << *e.failure;
+      EXPECT_LT(e.max_overlap, HealthLimits{}.max_overlap);
+      EXPECT_LT(e.max_kinetic, fall_energy);
+      EXPECT_GT(e.min_height, 0);
+    }
   }
+  EXPECT_FALSE(check_scene(strongly_damped(IntegratorKind::gear, 0.15)).empty());
 }
 
 TEST(HardCases, StrongDampingAtGammaDtOneStableOrStoppedWithAReason) {
