@@ -2,6 +2,8 @@
 
 #include <omp.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <ctime>
 #include <cmath>
@@ -10,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <sstream>
+#include <thread>
 
 #include "Collision.h"
 #include "Settling.h"
@@ -124,6 +127,30 @@ Scene bench_scene(const BenchOptions& o) {
   return scene;
 }
 
+// Time for a cache line to go from one OpenMP thread's core to another's and
+// back: what every barrier and every grain read across the two threads' blocks
+// pays. On one socket it is tens of nanoseconds; a virtual machine whose two
+// cores sit on different chiplets pays hundreds, and a second thread on one
+// small bed then costs more than it computes.
+double core_round_trip_ns() {
+  constexpr int trips = 20000;
+  alignas(64) std::atomic<int> turn{0};
+  double seconds = 0;
+#pragma omp parallel num_threads(2)
+  if (omp_get_num_threads() == 2) {
+    const int me = omp_get_thread_num();
+#pragma omp barrier
+    const auto start = std::chrono::steady_clock::now();
+    for (int k = 0; k < trips; ++k) {
+      for (int spin = 0; turn.load(std::memory_order_acquire) != 2 * k + me; ++spin)
+        if (spin > 4096) std::this_thread::yield();  // the two threads may share a core
+      turn.store(2 * k + me + 1, std::memory_order_release);
+    }
+    if (me == 0) seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  return 1e9 * seconds / trips;
+}
+
 }  // namespace
 
 void add_bench_command(CLI::App& app) {
@@ -174,6 +201,7 @@ void add_bench_command(CLI::App& app) {
                       {"speedup", rate / first_rate},
                       {"steps_per_neighbor_build", double(o.steps) / double(sim.neighbors().builds() - builds_before)}});
     }
+    const bool threaded = std::any_of(o.threads.begin(), o.threads.end(), [](int t) { return t > 1; });
     nlohmann::json out{{"grains", o.grains},
                        {"particles", bed.particles.size()},
                        {"steps", o.steps},
@@ -182,6 +210,7 @@ void add_bench_command(CLI::App& app) {
                        {"settle_time", bed.time},
                        {"settled", bed.quiet},
                        {"runs", runs}};
+    if (threaded) out["core_round_trip_ns"] = core_round_trip_ns();
     if (o.json) {
       std::cout << out.dump(2) << "\n";
     } else {
@@ -192,6 +221,9 @@ void add_bench_command(CLI::App& app) {
         std::cout << "  threads " << run["threads"] << ": " << run["particle_steps_per_second"].get<double>()
                   << " particle-steps/s  (x" << run["speedup"].get<double>() << "), "
                   << run["cpu_ns_per_particle_step"].get<double>() << " CPU ns per particle-step\n";
+      if (threaded)
+        std::cout << "  a cache line goes to the other thread's core and back in "
+                  << out["core_round_trip_ns"].get<double>() << " ns\n";
     }
   });
 }
