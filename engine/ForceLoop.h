@@ -43,6 +43,7 @@ struct ForceParameters {
 // each step's contacts.
 struct ContactData {
   std::vector<double> stiffness, reduced_mass;  // Y_ij, m_ij of each neighbour entry
+  std::vector<double> reach2;                   // (R_i + R_j)²: in contact below it
   // The entries in contact this step, compacted within each thread's own range
   // of entries, with both bodies, and their force on the particle and n × S:
   // the force kernel runs over contacts only, in SIMD lanes.
@@ -53,7 +54,7 @@ struct ContactData {
   void prepare(const Particles& p, const NeighborList& list, const ForceParameters& k, bool rotation) {
     const std::size_t entries = list.neighbors().size();
     const int n = int(p.size());
-    stiffness.resize(entries), reduced_mass.resize(entries);
+    stiffness.resize(entries), reduced_mass.resize(entries), reach2.resize(entries);
     contact_entry.resize(entries), contact_particle.resize(entries), contact_partner.resize(entries);
     contacts_end.resize(n);
     contact_force.resize(entries);
@@ -66,6 +67,8 @@ struct ContactData {
         const int j = neighbors[e];
         stiffness[e] = contact::hertz_stiffness(k.grain.modulus, k.inv_radius[i], k.inv_radius[j]);
         reduced_mass[e] = contact::reduced_mass(p.inv_mass[i], p.inv_mass[j]);
+        const double reach = p.radius[i] + p.radius[j];
+        reach2[e] = reach * reach;
       }
   }
 };
@@ -144,15 +147,15 @@ SEGSWEEP_HOT_LOOP void contact_pass(const Particles& p, const NeighborList& list
   int* __restrict contact_particle = data.contact_particle.data() + first;
   int* __restrict contact_partner = data.contact_partner.data() + first;
   int* __restrict contacts_end = data.contacts_end.data();
+  const double* __restrict reach2 = data.reach2.data();
   int contacts = 0;
   for (int i = begin; i < end; ++i) {
     for (int e = offsets[i]; e < offsets[i + 1]; ++e) {
       const int j = neighbors[e];
-      const double reach = radius[i] + radius[j];
       double dx, dy, dz;
       separation(i, j, dx, dy, dz);
       contact_entry[contacts] = e, contact_particle[contacts] = i, contact_partner[contacts] = j;
-      contacts += dx * dx + dy * dy + dz * dz < reach * reach;
+      contacts += dx * dx + dy * dy + dz * dz < reach2[e];
     }
     contacts_end[i] = first + contacts;
   }

@@ -235,6 +235,28 @@ void NeighborList::scan_intruders(const Particles& p, const Vec3Array& r, const 
                    grain_intruder_offsets_.begin());
 }
 
+// In SIMD lanes: min and max are exact, so any grouping gives the same box
+// (up to the sign of a zero, which no diagonal sees).
+SEGSWEEP_HOT_LOOP Displacement NeighborList::displacement(const Vec3Array& r, int begin, int end) const {
+  const double *__restrict x = r.x.data(), *__restrict y = r.y.data(), *__restrict z = r.z.data();
+  const double *__restrict x0 = reference_.x.data(), *__restrict y0 = reference_.y.data(),
+                           *__restrict z0 = reference_.z.data();
+  Displacement d;
+  double largest2 = 0, low_x = d.low[0], low_y = d.low[1], low_z = d.low[2];
+  double high_x = d.high[0], high_y = d.high[1], high_z = d.high[2];
+#pragma omp simd reduction(max : largest2, high_x, high_y, high_z) reduction(min : low_x, low_y, low_z)
+  for (int i = begin; i < end; ++i) {
+    const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
+    largest2 = std::max(largest2, dx * dx + dy * dy + dz * dz);
+    low_x = std::min(low_x, dx), low_y = std::min(low_y, dy), low_z = std::min(low_z, dz);
+    high_x = std::max(high_x, dx), high_y = std::max(high_y, dy), high_z = std::max(high_z, dz);
+  }
+  d.largest2 = largest2;
+  d.low[0] = low_x, d.low[1] = low_y, d.low[2] = low_z;
+  d.high[0] = high_x, d.high[1] = high_y, d.high[2] = high_z;
+  return d;
+}
+
 // Each particle's neighbours in ascending index: the partners it owns and
 // the owners it is partner of, two ascending runs (pairs are stored by
 // ascending owner), merged.

@@ -14,6 +14,7 @@
 #include <limits>
 #include <vector>
 
+#include "HotLoop.h"
 #include "Particles.h"
 
 namespace segsweep {
@@ -27,11 +28,6 @@ struct Displacement {
   double largest2 = 0;
   double low[3] = {inf, inf, inf}, high[3] = {-inf, -inf, -inf};
 
-  void include(double dx, double dy, double dz) {
-    largest2 = std::max(largest2, dx * dx + dy * dy + dz * dz);
-    low[0] = std::min(low[0], dx), low[1] = std::min(low[1], dy), low[2] = std::min(low[2], dz);
-    high[0] = std::max(high[0], dx), high[1] = std::max(high[1], dy), high[2] = std::max(high[2], dz);
-  }
   void include(const Displacement& other) {
     largest2 = std::max(largest2, other.largest2);
     for (int a = 0; a < 3; ++a) low[a] = std::min(low[a], other.low[a]), high[a] = std::max(high[a], other.high[a]);
@@ -50,6 +46,8 @@ class NeighborList {
   // reference(): their relative displacement is at most twice the largest
   // displacement, and at most the diagonal of the displacements' bounding box
   // (so a bed moving as one body, as in flight, keeps its lists).
+  // How far particles begin..end of `r` have moved from reference().
+  Displacement displacement(const Vec3Array& r, int begin, int end) const;
   bool holds(const Displacement& d) const {
     double diagonal2 = 0;
     for (int a = 0; a < 3; ++a) diagonal2 += (d.high[a] - d.low[a]) * (d.high[a] - d.low[a]);

@@ -169,13 +169,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
                                          acceleration_.z.data()};
   const double* const angular[3] = {angular_acceleration_.x.data(), angular_acceleration_.y.data(),
                                     angular_acceleration_.z.data()};
-  auto displacement = [&](int begin, int end) {
-    const Vec3Array& ref = neighbors_.reference();
-    const Vec3Array& r = particles_.position;
-    Displacement d;
-    for (int i = begin; i < end; ++i) d.include(r.x[i] - ref.x[i], r.y[i] - ref.y[i], r.z[i] - ref.z[i]);
-    return d;
-  };
+  auto displacement = [&](int begin, int end) { return neighbors_.displacement(particles_.position, begin, end); };
   std::vector<Displacement> moved(omp_get_max_threads());
   auto lists_hold = [&](int threads) {
     Displacement all;
