@@ -49,6 +49,7 @@ struct ContactData {
   // the force kernel runs over contacts only, in SIMD lanes.
   std::vector<int> contact_entry, contact_particle, contact_partner;
   std::vector<int> contacts_end;  // per particle, one past its last contact
+  std::vector<int> touching;      // per particle, scratch of the sum pass
   Vec3Array contact_force, contact_moment;
 
   void prepare(const Particles& p, const NeighborList& list, const ForceParameters& k, bool rotation) {
@@ -56,7 +57,7 @@ struct ContactData {
     const int n = int(p.size());
     stiffness.resize(entries), reduced_mass.resize(entries), reach2.resize(entries);
     contact_entry.resize(entries), contact_particle.resize(entries), contact_partner.resize(entries);
-    contacts_end.resize(n);
+    contacts_end.resize(n), touching.resize(n);
     contact_force.resize(entries);
     if (rotation) contact_moment.resize(entries);
     const int* offsets = list.neighbor_offsets().data();
@@ -201,58 +202,94 @@ SEGSWEEP_HOT_LOOP void contact_pass(const Particles& p, const NeighborList& list
 }
 
 // Sums each particle's contacts in list order, adds its wall contacts and
-// gravity, and stores its accelerations.
+// gravity, and stores its accelerations. Most grains of a shaken bed touch
+// nothing at a given step: a first loop, in SIMD lanes, gives every particle
+// the accelerations of touching nothing and flags those that may touch a grain
+// or a wall (a grain clear of the cylinder by a relative 1e-9 cannot, so it
+// takes no square root); a second loop computes the flagged ones in full.
 template <bool Gravity, bool Rotation, bool WallFriction, bool LateralWall>
 SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, const NeighborList& list, const ForceParameters& k,
-                                const ContactData& data, WallMotion wall, Vec3Array& acceleration,
+                                ContactData& data, WallMotion wall, Vec3Array& acceleration,
                                 Vec3Array& angular_acceleration, int begin, int end) {
-  const Vec3 wall_velocity(0, 0, wall.velocity);
-  int c = list.neighbor_offsets()[begin];
+  const int first = list.neighbor_offsets()[begin];
+  const int* __restrict contacts_end = data.contacts_end.data();
+  const double *__restrict px = p.position.x.data(), *__restrict py = p.position.y.data(),
+                           *__restrict pz = p.position.z.data();
+  const double *__restrict radius = p.radius.data(), *__restrict inv_mass = p.inv_mass.data(),
+                           *__restrict inv_inertia = p.inv_inertia.data();
+  double *__restrict ax = acceleration.x.data(), *__restrict ay = acceleration.y.data(),
+                     *__restrict az = acceleration.z.data();
+  Vec3Array& angular = Rotation ? angular_acceleration : acceleration;  // written only with rotation
+  double *__restrict bx = angular.x.data(), *__restrict by = angular.y.data(), *__restrict bz = angular.z.data();
+  int* __restrict flagged = data.touching.data() + begin;
+  auto clear2 = [&](int i) {
+    const double clear = (k.cylinder_radius - radius[i]) * (1 - 1e-9);
+    return clear * clear;
+  };
+#pragma omp simd
   for (int i = begin; i < end; ++i) {
+    const int start = i == begin ? first : contacts_end[i - 1];
+    bool touching = contacts_end[i] > start || radius[i] - (pz[i] - wall.z) > 0;
+    if constexpr (LateralWall) touching = touching || px[i] * px[i] + py[i] * py[i] > clear2(i);
+    flagged[i - begin] = touching;
+    ax[i] = 0.0 * inv_mass[i], ay[i] = 0.0 * inv_mass[i], az[i] = 0.0 * inv_mass[i];
+    if constexpr (Gravity) az[i] -= k.gravity;
+    if constexpr (Rotation) {
+      const double scale = -radius[i] * inv_inertia[i];
+      bx[i] = scale * 0.0, by[i] = scale * 0.0, bz[i] = scale * 0.0;
+    }
+  }
+  int* __restrict busy = flagged;  // compacted in place: busy[b] is written after flagged[b] is read
+  int count = 0;
+  for (int i = begin; i < end; ++i) {
+    const int touching = flagged[i - begin];
+    busy[count] = i;
+    count += touching;
+  }
+
+  const Vec3 wall_velocity(0, 0, wall.velocity);
+  for (int b = 0; b < count; ++b) {
+    const int i = busy[b];
     Vec3 force = Vec3::Zero(), moment = Vec3::Zero();
-    for (; c < data.contacts_end[i]; ++c) {
+    for (int c = i == begin ? first : contacts_end[i - 1]; c < contacts_end[i]; ++c) {
       force += load(data.contact_force, c);
       if constexpr (Rotation) moment += load(data.contact_moment, c);
     }
 
-    // Most grains touch no wall: they read neither velocity nor spin, and a
-    // grain clear of the cylinder by a relative 1e-9 takes no square root
-    // (the exact test could not find it touching).
-    const double radius_i = p.radius[i], inv_radius_i = k.inv_radius[i];
+    const double radius_i = radius[i], inv_radius_i = k.inv_radius[i];
     auto spin = [&] {
       Vec3 s = Vec3::Zero();
       if constexpr (Rotation) s = radius_i * load(p.omega, i);
       return s;
     };
-    const double floor_overlap = radius_i - (p.position.z[i] - wall.z);
+    const double floor_overlap = radius_i - (pz[i] - wall.z);
     if (floor_overlap > 0) {
       const Vec3 vi = load(p.velocity, i), spin_i = spin();
       const ContactResult c = contact_force<true, Rotation>(
           floor_overlap, Vec3(0, 0, 1), vi - wall_velocity, spin_i,
-          contact::hertz_stiffness(k.wall.modulus, inv_radius_i, k.inv_wall_radius), 1.0 / p.inv_mass[i], k.wall,
+          contact::hertz_stiffness(k.wall.modulus, inv_radius_i, k.inv_wall_radius), 1.0 / inv_mass[i], k.wall,
           k.normal_floor);
       force += c.force, moment += c.shear_moment;
     }
     if constexpr (LateralWall) {
-      const double x = p.position.x[i], y = p.position.y[i];
+      const double x = px[i], y = py[i];
       const double axial2 = x * x + y * y;
-      const double clear = (k.cylinder_radius - radius_i) * (1 - 1e-9);
-      const double axial = axial2 > clear * clear ? std::sqrt(axial2) : 0.0;
-      const double lateral_overlap = axial2 > clear * clear ? radius_i - (k.cylinder_radius - axial) : -1.0;
+      const double axial = axial2 > clear2(i) ? std::sqrt(axial2) : 0.0;
+      const double lateral_overlap = axial2 > clear2(i) ? radius_i - (k.cylinder_radius - axial) : -1.0;
       if (lateral_overlap > 0) {
         const Vec3 vi = load(p.velocity, i), spin_i = spin();
         const ContactResult c = contact_force<WallFriction, Rotation>(
             lateral_overlap, Vec3(-x / axial, -y / axial, 0), vi - wall_velocity, spin_i,
-            contact::hertz_stiffness(k.wall.modulus, inv_radius_i, k.inv_wall_radius), 1.0 / p.inv_mass[i], k.wall,
+            contact::hertz_stiffness(k.wall.modulus, inv_radius_i, k.inv_wall_radius), 1.0 / inv_mass[i], k.wall,
             k.normal_floor);
         force += c.force, moment += c.shear_moment;
       }
     }
 
-    Vec3 a = force * p.inv_mass[i];
+    Vec3 a = force * inv_mass[i];
     if constexpr (Gravity) a.z() -= k.gravity;
     store(acceleration, i, a);
-    if constexpr (Rotation) store(angular_acceleration, i, (-radius_i * p.inv_inertia[i]) * moment);
+    if constexpr (Rotation) store(angular_acceleration, i, (-radius_i * inv_inertia[i]) * moment);
   }
 }
 
