@@ -156,20 +156,29 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
         }
         if (inside) shell[shell_size++] = grid.flat(c[0], c[1], c[2]);
       }
+      int candidates = cell_start_[cell + 1] - cell_start_[cell];
+      for (int s = 0; s < shell_size; ++s) candidates += cell_start_[shell[s] + 1] - cell_start_[shell[s]];
       for (int k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
         const int i = cell_items_[k];
+        // Room for every candidate, so that the distance test stores without
+        // a branch (whose outcome no predictor could guess).
         const std::size_t first = found.size();
+        found.resize(first + candidates);
+        int* out = found.data() + first;
+        int count = 0;
         auto scan = [&](int from, int to) {
           for (int m = from; m < to; ++m) {
             const double dx = grid.minimum_image(0, x[k] - x[m]);
             const double dy = grid.minimum_image(1, y[k] - y[m]);
             const double dz = z[k] - z[m];
             const double reach = radius[k] + radius[m] + skin_;
-            if (dx * dx + dy * dy + dz * dz < reach * reach) found.push_back(cell_items_[m]);
+            out[count] = cell_items_[m];
+            count += dx * dx + dy * dy + dz * dz < reach * reach;
           }
         };
         scan(k + 1, cell_start_[cell + 1]);  // own cell: higher indices only
         for (int s = 0; s < shell_size; ++s) scan(cell_start_[shell[s]], cell_start_[shell[s] + 1]);
+        found.resize(first + count);
         found.insert(found.end(), grain_intruders_.begin() + grain_intruder_offsets_[i],
                      grain_intruders_.begin() + grain_intruder_offsets_[i + 1]);
         std::sort(found.begin() + long(first), found.end());
