@@ -74,6 +74,14 @@ struct ContactData {
   }
 };
 
+// A barrier for a parallel region's team; a team of one needs none, and
+// libgomp's costs a system call even then.
+inline void team_barrier() {
+  if (omp_get_num_threads() > 1) {
+#pragma omp barrier
+  }
+}
+
 // The same contiguous block of particles for a thread in every phase of a
 // step, so that a thread integrates the particles whose forces it gathered
 // without waiting for the others.
@@ -308,7 +316,7 @@ void accelerate_in_region(const Particles& p, const NeighborList& list, const Fo
   detail::contact_pass<Rotation, GrainFriction, Periodic>(p, list, k, data, begin, end);
   detail::sum_pass<Gravity, Rotation, WallFriction, LateralWall>(p, list, k, data, wall, acceleration,
                                                                  angular_acceleration, begin, end);
-#pragma omp barrier
+  team_barrier();
   then(begin, end);
 }
 

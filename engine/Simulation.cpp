@@ -212,7 +212,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
               }
             });
         ++step;
-#pragma omp barrier
+        team_barrier();
         const bool holding = lists_hold(threads);
         if (!holding || step == last) {
 #pragma omp master
