@@ -79,6 +79,9 @@ JobReport JobRunner::shake(const Job& job) const {
     resumed = "resumed from " + found->from.filename().string() + " at t = " +
               std::to_string(double(record.checkpoint->step) * dt) + " s";
     for (const std::string& problem : found->problems) resumed += "; skipped " + problem;
+    if (record.code_version != code_version())
+      resumed += "; started by segsweep " + record.code_version + ", continued by " + code_version() +
+                 ", whose trajectories differ in the last bits";
   }
   double wall_before = 0;
   if (fs::exists(tree_.progress_file(job))) {

@@ -218,6 +218,19 @@ TEST_F(DamageTest, GarbageJobFileResumesFromPreviousGenerationBitwise) {
   expect_equal_to_reference(spec_, *tree_);
 }
 
+// A job begun by another version goes on, and says so: the engine's last bits
+// may differ between versions, so the whole is not what either alone gives.
+TEST_F(DamageTest, JobStartedByAnotherVersionSaysSoWhenResumed) {
+  JobRecord record = read_job_file(file_);
+  const std::string ours = record.code_version;
+  record.code_version = "0.0.1";
+  write_job_file(file_, record);
+  const Outcome resumed = cli({"resume", tree_->root().string()});
+  ASSERT_EQ(resumed.code, 0) << resumed.all();
+  EXPECT_TRUE(contains(resumed.err, "started by segsweep 0.0.1, continued by " + ours)) << resumed.err;
+  EXPECT_TRUE(read_job_file(file_).complete);
+}
+
 TEST_F(DamageTest, BothGenerationsGarbageIsReportedFailedAndNothingIsDeleted) {
   garble(file_);
   garble(prev_);
