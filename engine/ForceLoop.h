@@ -130,9 +130,9 @@ inline void store(Vec3Array& a, int i, const Vec3& v) { a.x[i] = v.x(), a.y[i] =
 // branch, computes their forces in SIMD lanes (on plain components: the
 // vectoriser sees through no Eigen temporaries). The arithmetic is
 // contact_force's, operation for operation. Each contact is computed by both
-// its bodies: from either side every term is the other's negated exactly (and
-// n × S the same), so a particle's sum has the bits a once-computed pair
-// force, added by its owner and subtracted by its partner, would give.
+// its bodies, each from its own side: every term is the other side's negated
+// exactly (n × S is the same), so the two forces are equal and opposite to
+// the last bit.
 template <bool Rotation, bool GrainFriction, bool Periodic>
 SEGSWEEP_HOT_LOOP void contact_pass(const Particles& p, const NeighborList& list, const ForceParameters& k,
                                     ContactData& data, int begin, int end) {
@@ -247,7 +247,7 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, const NeighborList& list, co
       bx[i] = scale * 0.0, by[i] = scale * 0.0, bz[i] = scale * 0.0;
     }
   }
-  int* __restrict busy = flagged;  // compacted in place: busy[b] is written after flagged[b] is read
+  int* const busy = flagged;  // compacted in place: busy[b] is written after flagged[b] is read
   int count = 0;
   for (int i = begin; i < end; ++i) {
     const int touching = flagged[i - begin];
