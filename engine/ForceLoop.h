@@ -83,7 +83,7 @@ inline void team_barrier() {
 }
 
 // The same contiguous block of particles for a thread in every phase of a
-// step, so that a thread integrates the particles whose forces it gathered
+// step, so that a thread integrates the particles whose forces it summed
 // without waiting for the others.
 inline void thread_block(int n, int& begin, int& end) {
   const int t = omp_get_thread_num(), threads = omp_get_num_threads();
@@ -230,14 +230,14 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, const NeighborList& list, co
   Vec3Array& angular = Rotation ? angular_acceleration : acceleration;  // written only with rotation
   double *__restrict bx = angular.x.data(), *__restrict by = angular.y.data(), *__restrict bz = angular.z.data();
   int* __restrict flagged = data.touching.data() + begin;
+  auto contacts_begin = [&](int i) { return i == begin ? first : contacts_end[i - 1]; };
   auto clear2 = [&](int i) {
     const double clear = (k.cylinder_radius - radius[i]) * (1 - 1e-9);
     return clear * clear;
   };
 #pragma omp simd
   for (int i = begin; i < end; ++i) {
-    const int start = i == begin ? first : contacts_end[i - 1];
-    bool touching = contacts_end[i] > start || radius[i] - (pz[i] - wall.z) > 0;
+    bool touching = contacts_end[i] > contacts_begin(i) || radius[i] - (pz[i] - wall.z) > 0;
     if constexpr (LateralWall) touching = touching || px[i] * px[i] + py[i] * py[i] > clear2(i);
     flagged[i - begin] = touching;
     ax[i] = 0.0 * inv_mass[i], ay[i] = 0.0 * inv_mass[i], az[i] = 0.0 * inv_mass[i];
@@ -259,7 +259,7 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, const NeighborList& list, co
   for (int b = 0; b < count; ++b) {
     const int i = busy[b];
     Vec3 force = Vec3::Zero(), moment = Vec3::Zero();
-    for (int c = i == begin ? first : contacts_end[i - 1]; c < contacts_end[i]; ++c) {
+    for (int c = contacts_begin(i); c < contacts_end[i]; ++c) {
       force += load(data.contact_force, c);
       if constexpr (Rotation) moment += load(data.contact_moment, c);
     }
@@ -281,9 +281,8 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, const NeighborList& list, co
     }
     if constexpr (LateralWall) {
       const double x = px[i], y = py[i];
-      const double axial2 = x * x + y * y;
-      const double axial = axial2 > clear2(i) ? std::sqrt(axial2) : 0.0;
-      const double lateral_overlap = axial2 > clear2(i) ? radius_i - (k.cylinder_radius - axial) : -1.0;
+      const double axial = std::sqrt(x * x + y * y);
+      const double lateral_overlap = radius_i - (k.cylinder_radius - axial);
       if (lateral_overlap > 0) {
         const Vec3 vi = load(p.velocity, i), spin_i = spin();
         const ContactResult c = contact_force<WallFriction, Rotation>(

@@ -42,12 +42,12 @@ class NeighborList {
   // Builds the lists for the particles placed at `at` (their positions, or the
   // reference positions of a checkpoint, which reproduces the list exactly).
   void build(const Particles& particles, const Vec3Array& at);
+  // How far particles begin..end of `r` have moved from reference().
+  Displacement displacement(const Vec3Array& r, int begin, int end) const;
   // The lists hold while no two particles can have closed in by the skin since
   // reference(): their relative displacement is at most twice the largest
   // displacement, and at most the diagonal of the displacements' bounding box
   // (so a bed moving as one body, as in flight, keeps its lists).
-  // How far particles begin..end of `r` have moved from reference().
-  Displacement displacement(const Vec3Array& r, int begin, int end) const;
   bool holds(const Displacement& d) const {
     double diagonal2 = 0;
     for (int a = 0; a < 3; ++a) diagonal2 += (d.high[a] - d.low[a]) * (d.high[a] - d.low[a]);

@@ -153,9 +153,9 @@ void Simulation::accelerate(double at_time) {
 }
 
 // One parallel region from one neighbour build to the next, two barriers a
-// step: after the forces (every thread reads every position until then), and after each thread has
-// gathered, corrected and predicted its own block and noted how far it moved
-// since the build. Every thread then reads every thread's displacement and
+// step: after the forces (every thread reads every position until then), and
+// after each thread has summed, corrected and predicted its own block and
+// noted how far it moved since the build. Every thread then reads every thread's displacement and
 // takes the same decision: go on, or leave the region for a rebuild (min and
 // max are exact, so the rebuild schedule ignores the thread count).
 // Synchronisation dominates a step of a thousand particles on two cores, so a

@@ -35,8 +35,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-const char* integrator_name(IntegratorKind kind) { return kind == IntegratorKind::gear ? "gear" : "verlet"; }
-
 // ---------------------------------------------------------------- spec
 
 void reject_unknown(const json& object, const std::vector<std::string>& valid, const std::string& path,
@@ -560,7 +558,7 @@ StudyResult run_study(const StudySpec& spec, int threads, std::ostream& progress
           setup.density = density;
           setup.speed = speed;
           setup.wall = pair.wall;
-          Row row{"collision", name.str(), integrator_name(integrator), dt, {}, 0, true, validator(dt), ""};
+          Row row{"collision", name.str(), integrator_word(integrator), dt, {}, 0, true, validator(dt), ""};
           CollisionResult r;
           int repeats = 0;
           const auto start = Clock::now();
@@ -626,7 +624,7 @@ StudyResult run_study(const StudySpec& spec, int threads, std::ostream& progress
         elastic.integrator = integrator;
         elastic.time_step = dt;
         Row row{"elastic_box", "elastic bed " + std::to_string(spec.elastic.grains) + " grains",
-                integrator_name(integrator), dt, {}, 0, true, validator(dt), ""};
+                integrator_word(integrator), dt, {}, 0, true, validator(dt), ""};
         Simulation sim(elastic, start);
         const double kinetic0 = kinetic_energy(sim.particles());
         const double energy0 = total_energy(sim, kinetic0);
@@ -711,7 +709,7 @@ StudyResult run_study(const StudySpec& spec, int threads, std::ostream& progress
         Scene run = scene;
         run.integrator = integrator;
         run.time_step = dt;
-        Row row{"shaken", "shaken " + std::to_string(spec.shaken.grains) + " grains", integrator_name(integrator),
+        Row row{"shaken", "shaken " + std::to_string(spec.shaken.grains) + " grains", integrator_word(integrator),
                 dt, {}, 0, true, validator(dt), ""};
         const ShakenTrace t = shake(run, bed.particles, spec.shaken.shake_time, spec.shaken.sample_interval);
         row.cost_per_simulated_second = t.seconds / std::max(double(t.steps) * dt, dt);
@@ -874,7 +872,7 @@ void write_study(const StudySpec& spec, const StudyResult& result, const std::fi
      << " mm), all runs stable, and the step accepted by `check_scene` (so that a sweep can use it). The largest "
      << "listed step that meets it:\n\n";
   for (IntegratorKind kind : spec.integrators) {
-    const std::string name = integrator_name(kind);
+    const std::string name = integrator_word(kind);
     const auto dt = recommended_time_step(spec, result, name);
     md << "- **" << name << "**: ";
     if (!dt) {
@@ -912,7 +910,7 @@ void write_study(const StudySpec& spec, const StudyResult& result, const std::fi
   }
   md << "\n### What the paper's " << number(1e6 * spec.paper_time_step) << " µs costs and buys\n\n";
   for (IntegratorKind kind : spec.integrators) {
-    const std::string name = integrator_name(kind);
+    const std::string name = integrator_word(kind);
     const Row* shaken = find_row(result, "shaken", name, spec.paper_time_step);
     const auto [worst, stable] = worst_collision(result, name, spec.paper_time_step);
     md << "- **" << name << "** at " << number(spec.paper_time_step) << " s: ";

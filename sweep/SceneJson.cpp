@@ -54,6 +54,12 @@ std::vector<std::string> allowed_words(const std::string& field) {
   return {};
 }
 
+}  // namespace
+
+std::string integrator_word(IntegratorKind integrator) { return word_of(integrator, integrator_words); }
+
+namespace {
+
 json material_json(const Material& m) {
   return {{"modulus", m.modulus}, {"gamma_n", m.gamma_n}, {"gamma_s", m.gamma_s}, {"friction", m.friction}};
 }

@@ -14,6 +14,9 @@ namespace segsweep {
 
 nlohmann::json to_json(const Scene& scene);
 
+// The JSON word for an integrator ("gear", "verlet"), as specs and messages spell it.
+std::string integrator_word(IntegratorKind integrator);
+
 // `path` is where `partial` sits in its document (e.g. "/scene"); problems name
 // paths below it. Throws SpecError listing every problem of shape or type.
 Scene scene_from_json(const nlohmann::json& partial, const std::string& path);

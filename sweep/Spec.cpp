@@ -260,8 +260,8 @@ void check_time_step(const Scene& s, Problems& problems) {
                                                  [](const auto& a, const auto& b) { return a.second < b.second; });
     problems.push_back(std::string(path) + " = " + show(rate) + " 1/s with /scene/time_step = " + show(s.time_step) +
                        " s damps " + show(rate * s.time_step) + " of a velocity per step, above the explicit limit " +
-                       show(max_damping_per_step(s.integrator)) + " of " +
-                       (s.integrator == IntegratorKind::gear ? "gear" : "verlet") + ": expected dt <= " + show(round_down(damped)) +
+                       show(max_damping_per_step(s.integrator)) + " of " + integrator_word(s.integrator) +
+                       ": expected dt <= " + show(round_down(damped)) +
                        " s or less damping");
   }
 }
