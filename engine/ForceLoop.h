@@ -21,6 +21,7 @@
 
 #include "PeriodicImage.h"
 #include "ContactLaw.h"
+#include "TeamBarrier.h"
 #include "HotLoop.h"
 #include "NeighborList.h"
 #include "Particles.h"
@@ -73,14 +74,6 @@ struct ContactData {
       }
   }
 };
-
-// A barrier for a parallel region's team; a team of one needs none, and
-// libgomp's costs a system call even then.
-inline void team_barrier() {
-  if (omp_get_num_threads() > 1) {
-#pragma omp barrier
-  }
-}
 
 // The same contiguous block of particles for a thread in every phase of a
 // step, so that a thread integrates the particles whose forces it summed
@@ -309,13 +302,13 @@ template <bool Gravity, bool Rotation, bool GrainFriction, bool WallFriction, bo
           bool Periodic, class Then>
 void accelerate_in_region(const Particles& p, const NeighborList& list, const ForceParameters& k,
                           ContactData& data, WallMotion wall, Vec3Array& acceleration,
-                          Vec3Array& angular_acceleration, Then&& then) {
+                          Vec3Array& angular_acceleration, TeamBarrier& barrier, Then&& then) {
   int begin, end;
   thread_block(int(p.size()), begin, end);
   detail::contact_pass<Rotation, GrainFriction, Periodic>(p, list, k, data, begin, end);
   detail::sum_pass<Gravity, Rotation, WallFriction, LateralWall>(p, list, k, data, wall, acceleration,
                                                                  angular_acceleration, begin, end);
-  team_barrier();
+  barrier.wait(omp_get_thread_num(), omp_get_num_threads());
   then(begin, end);
 }
 
@@ -324,9 +317,10 @@ template <bool Gravity, bool Rotation, bool GrainFriction, bool WallFriction, bo
 void compute_accelerations(const Particles& p, const NeighborList& list, const ForceParameters& k,
                            ContactData& data, WallMotion wall, Vec3Array& acceleration,
                            Vec3Array& angular_acceleration) {
+  TeamBarrier barrier(omp_get_max_threads());
 #pragma omp parallel
   accelerate_in_region<Gravity, Rotation, GrainFriction, WallFriction, LateralWall, Periodic>(
-      p, list, k, data, wall, acceleration, angular_acceleration, [](int, int) {});
+      p, list, k, data, wall, acceleration, angular_acceleration, barrier, [](int, int) {});
 }
 
 }  // namespace segsweep

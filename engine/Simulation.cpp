@@ -159,7 +159,8 @@ void Simulation::accelerate(double at_time) {
 // takes the same decision: go on, or leave the region for a rebuild (min and
 // max are exact, so the rebuild schedule ignores the thread count).
 // Synchronisation dominates a step of a thousand particles on two cores, so a
-// step has no more barriers than the data needs and no fork or join.
+// step has no more barriers than the data needs, no fork or join, and no
+// system call (TeamBarrier).
 template <class Integrator, class E>
 void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   if (steps <= 0) return;
@@ -193,6 +194,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
     const ForceParameters& k = force_parameters();
     const std::int64_t first = step_;
     std::int64_t reached = first;
+    TeamBarrier barrier(omp_get_max_threads());
 #pragma omp parallel
     {
       const int t = omp_get_thread_num(), threads = omp_get_num_threads();
@@ -201,7 +203,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         const bool final = step + 1 == last;
         accelerate_in_region<E::gravity, E::rotation, E::grain_friction, E::wall_friction, E::lateral_wall,
                              E::periodic_sides>(
-            particles_, neighbors_, k, contacts_, wall, acceleration_, angular_acceleration_,
+            particles_, neighbors_, k, contacts_, wall, acceleration_, angular_acceleration_, barrier,
             [&](int begin, int end) {
               if (final) {
                 integrator.template correct<E::rotation, false>(q, begin, end, acceleration, angular);
@@ -212,7 +214,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
               }
             });
         ++step;
-        team_barrier();
+        barrier.wait(t, threads);
         const bool holding = lists_hold(threads);
         if (!holding || step == last) {
 #pragma omp master
