@@ -6,6 +6,7 @@ add_library(segsweep_engine
   Particles.cpp
   Settling.cpp
   Simulation.cpp
+  ThreadDomain.cpp
   Stability.cpp)
 target_include_directories(segsweep_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(segsweep_engine PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)

@@ -3,9 +3,9 @@
 // instantiation per set of active effects: an effect that is off has no branch
 // and reads no memory here (rotation off never touches an Ω array).
 //
-// Each thread computes the forces on its own block of particles: its
-// neighbours in contact, in the list's fixed order, then its wall contacts and
-// gravity. Same bits for any thread count, no atomics.
+// Each thread computes the forces on the particles of its own ThreadDomain:
+// their neighbours in contact, in the list's fixed order, then their wall
+// contacts and gravity. Same bits for any thread count, no atomics.
 //
 // Walls are smeared wall grains (DESIGN §1): a grain touching the floor or the
 // cylinder's inner surface meets a sphere of radius R_w, infinitely massive, not
@@ -13,17 +13,13 @@
 // ξ = R_i − d for a surface at distance d from the centre; R_eff pairs R_i with
 // R_w, the reduced mass is m_i, and the wall velocity (0, 0, ż) replaces v_j.
 
-#include <omp.h>
-
 #include <Eigen/Core>
 #include <algorithm>
 #include <cstdint>
 
 #include "PeriodicImage.h"
 #include "ContactLaw.h"
-#include "TeamBarrier.h"
 #include "HotLoop.h"
-#include "NeighborList.h"
 #include "Particles.h"
 #include "Scene.h"
 #include "WallMotion.h"
@@ -40,6 +36,15 @@ struct ForceParameters {
   const double* inv_radius;
 };
 
+// Neighbour lists of particles 0..count−1 of a particle set: `neighbors` from
+// offsets[i] to offsets[i+1], in ascending order of the partners' indices in
+// the whole bed (the summation order, whatever the local numbering).
+struct ListView {
+  const int* offsets;
+  const int* neighbors;
+  int count;
+};
+
 // Per-neighbour quantities that only change when the lists are rebuilt, and
 // each step's contacts.
 struct ContactData {
@@ -53,17 +58,15 @@ struct ContactData {
   std::vector<int> touching;      // per particle, scratch of the sum pass
   Vec3Array contact_force, contact_moment;
 
-  void prepare(const Particles& p, const NeighborList& list, const ForceParameters& k, bool rotation) {
-    const std::size_t entries = list.neighbors().size();
-    const int n = int(p.size());
+  void prepare(const Particles& p, ListView list, const ForceParameters& k, bool rotation) {
+    const std::size_t entries = std::size_t(list.offsets[list.count]);
+    const int n = list.count;
     stiffness.resize(entries), reduced_mass.resize(entries), reach2.resize(entries);
     contact_entry.resize(entries), contact_particle.resize(entries), contact_partner.resize(entries);
     contacts_end.resize(n), touching.resize(n);
     contact_force.resize(entries);
     if (rotation) contact_moment.resize(entries);
-    const int* offsets = list.neighbor_offsets().data();
-    const int* neighbors = list.neighbors().data();
-#pragma omp parallel for schedule(static)
+    const int *offsets = list.offsets, *neighbors = list.neighbors;
     for (int i = 0; i < n; ++i)
       for (int e = offsets[i]; e < offsets[i + 1]; ++e) {
         const int j = neighbors[e];
@@ -74,14 +77,6 @@ struct ContactData {
       }
   }
 };
-
-// The same contiguous block of particles for a thread in every phase of a
-// step, so that a thread integrates the particles whose forces it summed
-// without waiting for the others.
-inline void thread_block(int n, int& begin, int& end) {
-  const int t = omp_get_thread_num(), threads = omp_get_num_threads();
-  begin = int(std::int64_t(n) * t / threads), end = int(std::int64_t(n) * (t + 1) / threads);
-}
 
 namespace detail {
 
@@ -127,10 +122,9 @@ inline void store(Vec3Array& a, int i, const Vec3& v) { a.x[i] = v.x(), a.y[i] =
 // exactly (n × S is the same), so the two forces are equal and opposite to
 // the last bit.
 template <bool Rotation, bool GrainFriction, bool Periodic>
-SEGSWEEP_HOT_LOOP void contact_pass(const Particles& p, const NeighborList& list, const ForceParameters& k,
+SEGSWEEP_HOT_LOOP void contact_pass(const Particles& p, ListView list, const ForceParameters& k,
                                     ContactData& data, int begin, int end) {
-  const int* offsets = list.neighbor_offsets().data();
-  const int* neighbors = list.neighbors().data();
+  const int *offsets = list.offsets, *neighbors = list.neighbors;
   const int first = offsets[begin];
   const double side = k.periodic_side;
   const double *__restrict px = p.position.x.data(), *__restrict py = p.position.y.data(),
@@ -209,10 +203,10 @@ SEGSWEEP_HOT_LOOP void contact_pass(const Particles& p, const NeighborList& list
 // or a wall (a grain clear of the cylinder by a relative 1e-9 cannot, so it
 // takes no square root); a second loop computes the flagged ones in full.
 template <bool Gravity, bool Rotation, bool WallFriction, bool LateralWall>
-SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, const NeighborList& list, const ForceParameters& k,
+SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForceParameters& k,
                                 ContactData& data, WallMotion wall, Vec3Array& acceleration,
                                 Vec3Array& angular_acceleration, int begin, int end) {
-  const int first = list.neighbor_offsets()[begin];
+  const int first = list.offsets[begin];
   const int* __restrict contacts_end = data.contacts_end.data();
   const double *__restrict px = p.position.x.data(), *__restrict py = p.position.y.data(),
                            *__restrict pz = p.position.z.data();
@@ -295,32 +289,15 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, const NeighborList& list, co
 
 }  // namespace detail
 
-// Inside a parallel region: the accelerations of this thread's block, then a
-// barrier (other threads read this block's positions until theirs are done),
-// then `Then(begin, end)` on the block.
+// The accelerations of particles begin..end of a particle set.
 template <bool Gravity, bool Rotation, bool GrainFriction, bool WallFriction, bool LateralWall,
-          bool Periodic, class Then>
-void accelerate_in_region(const Particles& p, const NeighborList& list, const ForceParameters& k,
-                          ContactData& data, WallMotion wall, Vec3Array& acceleration,
-                          Vec3Array& angular_acceleration, TeamBarrier& barrier, Then&& then) {
-  int begin, end;
-  thread_block(int(p.size()), begin, end);
+          bool Periodic>
+void compute_accelerations(const Particles& p, ListView list, const ForceParameters& k, ContactData& data,
+                           WallMotion wall, Vec3Array& acceleration, Vec3Array& angular_acceleration, int begin,
+                           int end) {
   detail::contact_pass<Rotation, GrainFriction, Periodic>(p, list, k, data, begin, end);
   detail::sum_pass<Gravity, Rotation, WallFriction, LateralWall>(p, list, k, data, wall, acceleration,
                                                                  angular_acceleration, begin, end);
-  barrier.wait(omp_get_thread_num(), omp_get_num_threads());
-  then(begin, end);
-}
-
-template <bool Gravity, bool Rotation, bool GrainFriction, bool WallFriction, bool LateralWall,
-          bool Periodic>
-void compute_accelerations(const Particles& p, const NeighborList& list, const ForceParameters& k,
-                           ContactData& data, WallMotion wall, Vec3Array& acceleration,
-                           Vec3Array& angular_acceleration) {
-  TeamBarrier barrier(omp_get_max_threads());
-#pragma omp parallel
-  accelerate_in_region<Gravity, Rotation, GrainFriction, WallFriction, LateralWall, Periodic>(
-      p, list, k, data, wall, acceleration, angular_acceleration, barrier, [](int, int) {});
 }
 
 }  // namespace segsweep

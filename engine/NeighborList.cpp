@@ -246,10 +246,10 @@ void NeighborList::scan_intruders(const Particles& p, const Vec3Array& r, const 
 
 // In SIMD lanes: min and max are exact, so any grouping gives the same box
 // (up to the sign of a zero, which no diagonal sees).
-SEGSWEEP_HOT_LOOP Displacement NeighborList::displacement(const Vec3Array& r, int begin, int end) const {
+SEGSWEEP_HOT_LOOP Displacement displacement(const Vec3Array& r, const Vec3Array& reference, int begin, int end) {
   const double *__restrict x = r.x.data(), *__restrict y = r.y.data(), *__restrict z = r.z.data();
-  const double *__restrict x0 = reference_.x.data(), *__restrict y0 = reference_.y.data(),
-                           *__restrict z0 = reference_.z.data();
+  const double *__restrict x0 = reference.x.data(), *__restrict y0 = reference.y.data(),
+                           *__restrict z0 = reference.z.data();
   Displacement d;
   double largest2 = 0, low_x = d.low[0], low_y = d.low[1], low_z = d.low[2];
   double high_x = d.high[0], high_y = d.high[1], high_z = d.high[2];

@@ -34,6 +34,9 @@ struct Displacement {
   }
 };
 
+// How far particles begin..end of `r` have moved from `reference`.
+Displacement displacement(const Vec3Array& r, const Vec3Array& reference, int begin, int end);
+
 class NeighborList {
  public:
   // periodic_side > 0 makes x and y periodic on [−side/2, side/2).
@@ -42,8 +45,6 @@ class NeighborList {
   // Builds the lists for the particles placed at `at` (their positions, or the
   // reference positions of a checkpoint, which reproduces the list exactly).
   void build(const Particles& particles, const Vec3Array& at);
-  // How far particles begin..end of `r` have moved from reference().
-  Displacement displacement(const Vec3Array& r, int begin, int end) const;
   // The lists hold while no two particles can have closed in by the skin since
   // reference(): their relative displacement is at most twice the largest
   // displacement, and at most the diagonal of the displacements' bounding box

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "GearIntegrator.h"
+#include "TeamBarrier.h"
 #include "VerletIntegrator.h"
 
 namespace segsweep {
@@ -77,12 +78,9 @@ Simulation::Simulation(const Scene& scene, Particles particles)
   }
   prepare_arrays();
   rebuild_neighbors();
-  if (fresh) {
-    with_effects(effects_.mask(), [&](auto e) { accelerate<decltype(e)>(time()); },
+  if (fresh)
+    with_effects(effects_.mask(), [&](auto e) { store_accelerations<decltype(e)>(); },
                  std::make_integer_sequence<unsigned, 256>{});
-    particles_.position_derivatives[0] = acceleration_;
-    if (effects_.rotation) particles_.omega_derivatives[0] = angular_acceleration_;
-  }
 }
 
 Simulation::Simulation(const Scene& scene, SimulationState state)
@@ -101,15 +99,9 @@ Simulation::Simulation(const Scene& scene, SimulationState state)
     throw std::invalid_argument("saved state does not match the scene's integrator and effects");
   prepare_arrays();
   neighbors_.build(particles_, state.neighbor_reference);
-  contacts_.prepare(particles_, neighbors_, force_parameters(), effects_.rotation);
 }
 
 void Simulation::prepare_arrays() {
-  const std::size_t n = particles_.size();
-  inv_radius_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) inv_radius_[i] = 1.0 / particles_.radius[i];
-  acceleration_.resize(n);
-  if (effects_.rotation) angular_acceleration_.resize(n);
   force_parameters_ = {scene_.grain,
                        scene_.wall,
                        1.0 / scene_.container.wall_radius,
@@ -117,14 +109,7 @@ void Simulation::prepare_arrays() {
                        scene_.container.side,
                        scene_.gravity,
                        scene_.clamp_attractive_normal ? 0.0 : -std::numeric_limits<double>::infinity(),
-                       inv_radius_.data()};
-}
-
-// The pointer is refreshed on each use, so that a copied or moved Simulation
-// reads its own radii.
-const ForceParameters& Simulation::force_parameters() {
-  force_parameters_.inv_radius = inv_radius_.data();
-  return force_parameters_;
+                       nullptr};  // each ThreadDomain points it at its own inverse radii
 }
 
 WallMotion Simulation::wall() const {
@@ -141,87 +126,120 @@ void Simulation::rebuild_neighbors() {
     wrap(particles_.position.y);
   }
   neighbors_.build(particles_, particles_.position);
-  contacts_.prepare(particles_, neighbors_, force_parameters(), effects_.rotation);
+}
+
+// Each thread takes its domain; the team's first barrier lets every domain
+// find where its ghosts are published.
+void Simulation::enter_domain(ThreadDomain& domain, TeamBarrier& barrier) {
+  const int t = omp_get_thread_num(), threads = omp_get_num_threads();
+  int begin, end;
+  thread_block(int(particles_.size()), begin, end);
+  domain.enter(particles_, neighbors_, force_parameters_, effects_.rotation, begin, end);
+  barrier.wait(t, threads);
+  domain.connect(domains_, threads);
+}
+
+bool Simulation::lists_hold(int threads, int parity) const {
+  Displacement all;
+  for (int t = 0; t < threads; ++t) all.include(domains_[t].moved[parity]);
+  return neighbors_.holds(all);
 }
 
 template <class E>
-void Simulation::accelerate(double at_time) {
-  compute_accelerations<E::gravity, E::rotation, E::grain_friction, E::wall_friction,
-                        E::lateral_wall, E::periodic_sides>(
-      particles_, neighbors_, force_parameters(), contacts_,
-      WallMotion::at<E::vibration>(scene_.vibration, at_time), acceleration_, angular_acceleration_);
+void Simulation::store_accelerations() {
+  domains_.resize(omp_get_max_threads());
+  TeamBarrier barrier(omp_get_max_threads());
+#pragma omp parallel
+  {
+    ThreadDomain& d = domains_[omp_get_thread_num()];
+    enter_domain(d, barrier);
+    compute_accelerations<E::gravity, E::rotation, E::grain_friction, E::wall_friction, E::lateral_wall,
+                          E::periodic_sides>(d.particles, d.list, d.force, d.contacts,
+                                             WallMotion::at<E::vibration>(scene_.vibration, time()),
+                                             d.acceleration, d.angular_acceleration, 0, d.own());
+    auto store = [&](const Vec3Array& from, Vec3Array& to) {
+      std::copy(from.x.begin(), from.x.end(), to.x.begin());
+      std::copy(from.y.begin(), from.y.end(), to.y.begin());
+      std::copy(from.z.begin(), from.z.end(), to.z.begin());
+    };
+    store(d.acceleration, d.particles.position_derivatives[0]);
+    if constexpr (E::rotation) store(d.angular_acceleration, d.particles.omega_derivatives[0]);
+    d.leave(particles_);
+  }
 }
 
-// One parallel region from one neighbour build to the next, two barriers a
-// step: after the forces (every thread reads every position until then), and
-// after each thread has summed, corrected and predicted its own block and
-// noted how far it moved since the build. Every thread then reads every thread's displacement and
-// takes the same decision: go on, or leave the region for a rebuild (min and
-// max are exact, so the rebuild schedule ignores the thread count).
-// Synchronisation dominates a step of a thousand particles on two cores, so a
-// step has no more barriers than the data needs, no fork or join, and no
-// system call (TeamBarrier).
+// One parallel region from one neighbour build to the next, one barrier a
+// step: each thread computes the forces on its domain, corrects and predicts
+// it, notes how far it moved since the build and publishes what the other
+// domains read; after the barrier every thread reads every domain's
+// displacement and takes the same decision: go on (reading its ghosts), or
+// leave the region for a rebuild (min and max are exact, so the rebuild
+// schedule ignores the thread count). Outboxes and displacements alternate
+// between two copies, so a thread may publish step s + 1 while another still
+// reads step s. Synchronisation dominates a step of a thousand particles on
+// two cores, so a step has one barrier, no fork or join, and no system call
+// (TeamBarrier).
 template <class Integrator, class E>
 void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   if (steps <= 0) return;
-  const auto q = integrator.bind(particles_);
   const int n = int(particles_.size());
-  const double* const acceleration[3] = {acceleration_.x.data(), acceleration_.y.data(),
-                                         acceleration_.z.data()};
-  const double* const angular[3] = {angular_acceleration_.x.data(), angular_acceleration_.y.data(),
-                                    angular_acceleration_.z.data()};
-  auto displacement = [&](int begin, int end) { return neighbors_.displacement(particles_.position, begin, end); };
-  std::vector<Displacement> moved(omp_get_max_threads());
-  auto lists_hold = [&](int threads) {
-    Displacement all;
-    for (int t = 0; t < threads; ++t) all.include(moved[t]);
-    return neighbors_.holds(all);
-  };
+  domains_.resize(omp_get_max_threads());
   int used_threads = 1;
-#pragma omp parallel
   {
-    int begin, end;
-    thread_block(n, begin, end);
-    integrator.template predict<E::rotation>(q, begin, end);
-    moved[omp_get_thread_num()] = displacement(begin, end);
+    const auto q = integrator.bind(particles_);
+#pragma omp parallel
+    {
+      int begin, end;
+      thread_block(n, begin, end);
+      integrator.template predict<E::rotation>(q, begin, end);
+      domains_[omp_get_thread_num()].moved[0] = displacement(particles_.position, neighbors_.reference(), begin, end);
 #pragma omp master
-    used_threads = omp_get_num_threads();
+      used_threads = omp_get_num_threads();
+    }
   }
-  bool hold = lists_hold(used_threads);
+  bool hold = lists_hold(used_threads, 0);
   const std::int64_t last = step_ + steps;
   while (step_ < last) {
     if (!hold) rebuild_neighbors();
-    const ForceParameters& k = force_parameters();
     const std::int64_t first = step_;
     std::int64_t reached = first;
     TeamBarrier barrier(omp_get_max_threads());
 #pragma omp parallel
     {
       const int t = omp_get_thread_num(), threads = omp_get_num_threads();
+      ThreadDomain& d = domains_[t];
+      enter_domain(d, barrier);
+      const auto q = integrator.bind(d.particles);
+      const double* const acceleration[3] = {d.acceleration.x.data(), d.acceleration.y.data(),
+                                             d.acceleration.z.data()};
+      const double* const angular[3] = {d.angular_acceleration.x.data(), d.angular_acceleration.y.data(),
+                                        d.angular_acceleration.z.data()};
+      const int own = d.own();
       for (std::int64_t step = first; step < last;) {
         const WallMotion wall = WallMotion::at<E::vibration>(scene_.vibration, double(step + 1) * scene_.time_step);
-        const bool final = step + 1 == last;
-        accelerate_in_region<E::gravity, E::rotation, E::grain_friction, E::wall_friction, E::lateral_wall,
-                             E::periodic_sides>(
-            particles_, neighbors_, k, contacts_, wall, acceleration_, angular_acceleration_, barrier,
-            [&](int begin, int end) {
-              if (final) {
-                integrator.template correct<E::rotation, false>(q, begin, end, acceleration, angular);
-                moved[t] = {};
-              } else {
-                integrator.template correct<E::rotation, true>(q, begin, end, acceleration, angular);
-                moved[t] = displacement(begin, end);
-              }
-            });
+        compute_accelerations<E::gravity, E::rotation, E::grain_friction, E::wall_friction, E::lateral_wall,
+                              E::periodic_sides>(d.particles, d.list, d.force, d.contacts, wall, d.acceleration,
+                                                 d.angular_acceleration, 0, own);
+        const int parity = int(step & 1);
+        if (step + 1 == last) {
+          integrator.template correct<E::rotation, false>(q, 0, own, acceleration, angular);
+          d.moved[parity] = {};
+        } else {
+          integrator.template correct<E::rotation, true>(q, 0, own, acceleration, angular);
+          d.moved[parity] = displacement(d.particles.position, d.reference, 0, own);
+          d.publish(parity);
+        }
         ++step;
         barrier.wait(t, threads);
-        const bool holding = lists_hold(threads);
+        const bool holding = lists_hold(threads, parity);
         if (!holding || step == last) {
 #pragma omp master
           reached = step, hold = holding;
           break;
         }
+        d.gather(domains_, parity);
       }
+      d.leave(particles_);
     }
     step_ = reached;
   }

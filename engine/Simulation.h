@@ -11,6 +11,8 @@
 #include "NeighborList.h"
 #include "Particles.h"
 #include "Scene.h"
+#include "TeamBarrier.h"
+#include "ThreadDomain.h"
 #include "WallMotion.h"
 
 namespace segsweep {
@@ -46,19 +48,18 @@ class Simulation {
   template <class Integrator, class E>
   void run(const Integrator& integrator, std::int64_t steps);
   template <class E>
-  void accelerate(double time);
+  void store_accelerations();
+  void enter_domain(ThreadDomain& domain, TeamBarrier& barrier);
+  bool lists_hold(int threads, int parity) const;
   void rebuild_neighbors();
   void prepare_arrays();
-  const ForceParameters& force_parameters();
 
   Scene scene_;
   Effects effects_;
   Particles particles_;
   NeighborList neighbors_;
-  std::vector<double> inv_radius_;
   ForceParameters force_parameters_;
-  ContactData contacts_;
-  Vec3Array acceleration_, angular_acceleration_;
+  std::vector<ThreadDomain> domains_;  // one per thread of the last parallel region
   std::int64_t step_ = 0;
 };
 

@@ -56,22 +56,26 @@ const Particles& landed_bed(const Case& c) {
   return found->second;
 }
 
-TEST_P(Determinism, SameBitsForOneAndTwoThreads) {
+// Three threads give a domain with ghosts on both sides, and more threads
+// than cores: the barrier must then yield its core.
+TEST_P(Determinism, SameBitsForOneTwoAndThreeThreads) {
   const Scene scene = shaken_scene(GetParam());
   const Particles& bed = landed_bed(GetParam());
   omp_set_num_threads(1);
   Simulation one(scene, bed);
   one.advance(steps);
-  omp_set_num_threads(2);
-  ASSERT_EQ(omp_get_max_threads(), 2);
-  Simulation two(scene, bed);
-  two.advance(steps);
-  EXPECT_EQ(first_difference(one.particles(), two.particles()), "");
-  EXPECT_TRUE(one.particles() == two.particles());
-  EXPECT_EQ(one.neighbors().builds(), two.neighbors().builds());
   // The run was not trivial: the lists were rebuilt and the bed moved.
   EXPECT_GT(one.neighbors().builds(), 2);
   EXPECT_NE(one.particles().position.z, bed.position.z);
+  for (int threads : {2, 3}) {
+    omp_set_num_threads(threads);
+    ASSERT_EQ(omp_get_max_threads(), threads);
+    Simulation many(scene, bed);
+    many.advance(steps);
+    EXPECT_EQ(first_difference(one.particles(), many.particles()), "") << threads << " threads";
+    EXPECT_TRUE(one.particles() == many.particles()) << threads << " threads";
+    EXPECT_EQ(one.neighbors().builds(), many.neighbors().builds()) << threads << " threads";
+  }
 }
 
 // Run on one thread: the bits do not depend on the thread count (above), and a

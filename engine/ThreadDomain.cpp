@@ -1,0 +1,119 @@
+#include "ThreadDomain.h"
+
+#include <algorithm>
+#include <utility>
+
+namespace segsweep {
+
+void ThreadDomain::enter(Particles& p, const NeighborList& list, const ForceParameters& k, bool rotation, int begin,
+                         int end) {
+  begin_ = begin, end_ = end;
+  const int m = own();
+  const int* offsets = list.neighbor_offsets().data();
+  const int* neighbors = list.neighbors().data();
+  ghosts_.clear(), exported_.clear(), exported_global_.clear();
+  whole_ = begin == 0 && end == int(p.size());
+  if (whole_) {
+    std::swap(particles, p);
+    this->list = {offsets, neighbors, m};
+  } else {
+    // Lists are symmetric: a block particle with a partner elsewhere is that
+    // partner's ghost in the other domain.
+    for (int i = begin; i < end; ++i) {
+      bool read_elsewhere = false;
+      for (int e = offsets[i]; e < offsets[i + 1]; ++e)
+        if (neighbors[e] < begin || neighbors[e] >= end) ghosts_.push_back(neighbors[e]), read_elsewhere = true;
+      if (read_elsewhere) exported_.push_back(i - begin), exported_global_.push_back(i);
+    }
+    std::sort(ghosts_.begin(), ghosts_.end());
+    ghosts_.erase(std::unique(ghosts_.begin(), ghosts_.end()), ghosts_.end());
+    auto local = [&](int j) {
+      if (j >= begin && j < end) return j - begin;
+      return m + int(std::lower_bound(ghosts_.begin(), ghosts_.end(), j) - ghosts_.begin());
+    };
+    const int first = offsets[begin];
+    offsets_.resize(m + 1);
+    for (int i = 0; i <= m; ++i) offsets_[i] = offsets[begin + i] - first;
+    neighbors_.resize(offsets[end] - first);
+    for (int e = first; e < offsets[end]; ++e) neighbors_[e - first] = local(neighbors[e]);
+    this->list = {offsets_.data(), neighbors_.data(), m};
+
+    particles.grain_count = 0;  // unused: the block's grains and intruders are told apart by index in p
+    particles.position_derivatives.resize(p.position_derivatives.size());
+    particles.omega_derivatives.resize(p.omega_derivatives.size());
+    particles.omega.resize(p.rotating() ? 1 : 0);  // arrays() lists Ω only for a rotating set
+    const auto from = p.arrays();
+    const auto to = particles.arrays();
+    for (std::size_t a = 0; a < from.size(); ++a) {
+      const std::vector<double>& source = *from[a].second;
+      std::vector<double>& copy = *to[a].second;
+      copy.resize(std::size_t(m) + ghosts_.size());
+      std::copy(source.begin() + begin, source.begin() + end, copy.begin());
+      for (std::size_t g = 0; g < ghosts_.size(); ++g) copy[m + g] = source[ghosts_[g]];
+    }
+  }
+
+  const std::size_t local_count = particles.size();
+  inv_radius_.resize(local_count);
+  for (std::size_t i = 0; i < local_count; ++i) inv_radius_[i] = 1.0 / particles.radius[i];
+  force = k;
+  force.inv_radius = inv_radius_.data();
+  contacts.prepare(particles, this->list, force, rotation);
+  acceleration.resize(m);
+  if (rotation) angular_acceleration.resize(m);
+  const Vec3Array& at_build = list.reference();
+  reference.x.assign(at_build.x.begin() + begin, at_build.x.begin() + end);
+  reference.y.assign(at_build.y.begin() + begin, at_build.y.begin() + end);
+  reference.z.assign(at_build.z.begin() + begin, at_build.z.begin() + end);
+  moved[0] = moved[1] = {};
+  stride_ = rotation ? 9 : 6;
+  for (auto& box : outbox_) box.resize(exported_.size() * stride_);
+}
+
+void ThreadDomain::connect(const std::vector<ThreadDomain>& team, int threads) {
+  ghost_owner_.resize(ghosts_.size()), ghost_slot_.resize(ghosts_.size());
+  for (std::size_t g = 0; g < ghosts_.size(); ++g) {
+    const int j = ghosts_[g];
+    int owner = 0;
+    while (owner + 1 < threads && team[owner + 1].begin_ <= j) ++owner;
+    const std::vector<int>& published = team[owner].exported_global_;
+    ghost_owner_[g] = owner;
+    ghost_slot_[g] = int(std::lower_bound(published.begin(), published.end(), j) - published.begin());
+  }
+}
+
+void ThreadDomain::publish(int parity) {
+  double* out = outbox_[parity].data();
+  const bool spin = stride_ == 9;
+  for (int i : exported_) {
+    out[0] = particles.position.x[i], out[1] = particles.position.y[i], out[2] = particles.position.z[i];
+    out[3] = particles.velocity.x[i], out[4] = particles.velocity.y[i], out[5] = particles.velocity.z[i];
+    if (spin) out[6] = particles.omega.x[i], out[7] = particles.omega.y[i], out[8] = particles.omega.z[i];
+    out += stride_;
+  }
+}
+
+void ThreadDomain::gather(const std::vector<ThreadDomain>& team, int parity) {
+  const int m = own();
+  const bool spin = stride_ == 9;
+  for (std::size_t g = 0; g < ghosts_.size(); ++g) {
+    const double* in = team[ghost_owner_[g]].outbox_[parity].data() + std::size_t(ghost_slot_[g]) * stride_;
+    const std::size_t i = m + g;
+    particles.position.x[i] = in[0], particles.position.y[i] = in[1], particles.position.z[i] = in[2];
+    particles.velocity.x[i] = in[3], particles.velocity.y[i] = in[4], particles.velocity.z[i] = in[5];
+    if (spin) particles.omega.x[i] = in[6], particles.omega.y[i] = in[7], particles.omega.z[i] = in[8];
+  }
+}
+
+void ThreadDomain::leave(Particles& p) {
+  if (whole_) {
+    std::swap(particles, p);
+    return;
+  }
+  const auto from = particles.arrays();
+  const auto to = p.arrays();
+  for (std::size_t a = 0; a < from.size(); ++a)
+    std::copy(from[a].second->begin(), from[a].second->begin() + own(), to[a].second->begin() + begin_);
+}
+
+}  // namespace segsweep

@@ -1,0 +1,76 @@
+#pragma once
+// One thread's share of the bed between two neighbour builds: a contiguous
+// block of particles, integrated in memory of the thread's own, and copies
+// (ghosts) of the other threads' particles that its contacts read.
+//
+// Why: on shared arrays, the other core's reads of a block's boundary grains,
+// and the hardware prefetchers reaching across the block's ends, made every
+// store to the block a cache-line transfer between cores; a second thread then
+// cost more than it computed on a bed of a thousand grains. Here the only
+// shared data a step writes is each thread's outbox: the predicted positions,
+// velocities and spins of its particles that another thread's contacts read,
+// packed, in two copies used on alternate steps so that one barrier a step
+// suffices.
+//
+// A thread computes exactly what it would on the shared arrays, in the same
+// order: the same bits for any number of threads.
+
+#include <omp.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "ForceLoop.h"
+#include "NeighborList.h"
+#include "Particles.h"
+
+namespace segsweep {
+
+// The same contiguous block of particles for a thread in every phase of a
+// step and in every domain of a run.
+inline void thread_block(int n, int& begin, int& end) {
+  const int t = omp_get_thread_num(), threads = omp_get_num_threads();
+  begin = int(std::int64_t(n) * t / threads), end = int(std::int64_t(n) * (t + 1) / threads);
+}
+
+class ThreadDomain {
+ public:
+  // Takes particles begin..end of `p` and, as ghosts, every other particle
+  // their lists name. A domain that holds the whole bed takes `p` itself
+  // (leave() gives it back): one thread copies nothing.
+  void enter(Particles& p, const NeighborList& list, const ForceParameters& k, bool rotation, int begin, int end);
+  // Once the first `threads` domains of `team` have entered: where each ghost
+  // is published.
+  void connect(const std::vector<ThreadDomain>& team, int threads);
+  // Writes the state of the particles that other domains read into outbox
+  // `parity` (the step's parity).
+  void publish(int parity);
+  // Reads the ghosts' state from their owners' outboxes `parity`.
+  void gather(const std::vector<ThreadDomain>& team, int parity);
+  // Puts the block's state back into `p`.
+  void leave(Particles& p);
+
+  int own() const { return end_ - begin_; }
+  int begin() const { return begin_; }
+
+  Particles particles;  // the block, then the ghosts
+  ListView list;        // the block's lists, in local indices
+  ForceParameters force;  // with this domain's inverse radii
+  ContactData contacts;
+  Vec3Array acceleration, angular_acceleration;
+  Vec3Array reference;       // the block's positions at the neighbour build
+  Displacement moved[2];     // since the build, at the last two steps (by parity)
+
+ private:
+  int begin_ = 0, end_ = 0, stride_ = 0;  // stride_: doubles per published particle
+  bool whole_ = false;                    // holds the whole bed, taken rather than copied
+  std::vector<double> inv_radius_;
+  std::vector<int> offsets_, neighbors_;  // the block's lists, in local indices
+  std::vector<int> ghosts_;               // global indices, ascending
+  std::vector<int> exported_;             // local indices of block particles other domains read
+  std::vector<int> exported_global_;      // the same, global, ascending
+  std::vector<int> ghost_owner_, ghost_slot_;
+  std::vector<double> outbox_[2];
+};
+
+}  // namespace segsweep
