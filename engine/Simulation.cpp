@@ -76,7 +76,7 @@ Simulation::Simulation(const Scene& scene, Particles particles)
     particles_.omega = {};
     particles_.omega_derivatives.clear();
   }
-  prepare_arrays();
+  set_force_parameters();
   rebuild_neighbors();
   if (fresh)
     with_effects(effects_.mask(), [&](auto e) { store_accelerations<decltype(e)>(); },
@@ -97,11 +97,11 @@ Simulation::Simulation(const Scene& scene, SimulationState state)
        int(particles_.omega_derivatives.size()) == omega_derivative_count(scene_.integrator));
   if (!shaped || state.neighbor_reference.size() != particles_.size())
     throw std::invalid_argument("saved state does not match the scene's integrator and effects");
-  prepare_arrays();
+  set_force_parameters();
   neighbors_.build(particles_, state.neighbor_reference);
 }
 
-void Simulation::prepare_arrays() {
+void Simulation::set_force_parameters() {
   force_parameters_ = {scene_.grain,
                        scene_.wall,
                        1.0 / scene_.container.wall_radius,

@@ -52,7 +52,7 @@ class Simulation {
   void enter_domain(ThreadDomain& domain, TeamBarrier& barrier);
   bool lists_hold(int threads, int parity) const;
   void rebuild_neighbors();
-  void prepare_arrays();
+  void set_force_parameters();
 
   Scene scene_;
   Effects effects_;

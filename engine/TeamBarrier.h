@@ -1,8 +1,8 @@
 #pragma once
 // A barrier for the threads of one parallel region that stays in user space.
 // libgomp's makes a futex system call at every barrier, even when no thread
-// sleeps; with two barriers a step on a bed of a thousand grains that is a
-// quarter of the step. This is a dissemination barrier: in round r each thread
+// sleeps: on a bed of a thousand grains, with a barrier every step, that was
+// a quarter of the step. This is a dissemination barrier: in round r each thread
 // raises its own flag and waits for the flag of the thread 2^r below it, so a
 // team of T threads passes in ⌈log2 T⌉ one-way cache-line transfers, and every
 // flag has one writer. Flags count barriers passed, so nothing is ever reset.

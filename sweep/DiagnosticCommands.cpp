@@ -128,10 +128,10 @@ Scene bench_scene(const BenchOptions& o) {
 }
 
 // Time for a cache line to go from one OpenMP thread's core to another's and
-// back: what every barrier and every grain read across the two threads' blocks
+// back: what every barrier and every grain published to the other thread
 // pays. On one socket it is tens of nanoseconds; a virtual machine whose two
 // cores sit on different chiplets pays hundreds, and a second thread on one
-// small bed then costs more than it computes.
+// small bed then gains little.
 double core_round_trip_ns() {
   constexpr int trips = 20000;
   alignas(64) std::atomic<int> turn{0};
