@@ -145,7 +145,10 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
       if (cell_start_[cell] == cell_start_[cell + 1]) continue;
       const int home[3] = {cell % grid.count[0], cell / grid.count[0] % grid.count[1],
                            cell / (grid.count[0] * grid.count[1])};
-      int shell[13], shell_size = 0;
+      // The shell's grains as runs of consecutive sorted grains: cells next
+      // to each other along x are stored next to each other, so the 13 cells
+      // make about five runs.
+      int run_from[13], run_to[13], runs = 0;
       for (const auto& step : forward) {
         int c[3];
         bool inside = true;
@@ -154,11 +157,18 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
           if (grid.periodic(a)) c[a] = (c[a] + grid.count[a]) % grid.count[a];
           else inside = inside && c[a] >= 0 && c[a] < grid.count[a];
         }
-        if (inside) shell[shell_size++] = grid.flat(c[0], c[1], c[2]);
+        if (!inside) continue;
+        const int c_flat = grid.flat(c[0], c[1], c[2]);
+        const int from = cell_start_[c_flat], to = cell_start_[c_flat + 1];
+        if (runs > 0 && run_to[runs - 1] == from) run_to[runs - 1] = to;
+        else run_from[runs] = from, run_to[runs] = to, ++runs;
       }
-      int candidates = cell_start_[cell + 1] - cell_start_[cell];
-      for (int s = 0; s < shell_size; ++s) candidates += cell_start_[shell[s] + 1] - cell_start_[shell[s]];
-      for (int k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
+      const int own_end = cell_start_[cell + 1];
+      const bool merged = runs > 0 && run_from[0] == own_end;  // own cell and its +x neighbour
+      const int tail_end = merged ? run_to[0] : own_end;
+      int candidates = tail_end - cell_start_[cell];
+      for (int r = merged; r < runs; ++r) candidates += run_to[r] - run_from[r];
+      for (int k = cell_start_[cell]; k < own_end; ++k) {
         const int i = cell_items_[k];
         // Room for every candidate, so that the distance test stores without
         // a branch (whose outcome no predictor could guess).
@@ -176,8 +186,8 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
             count += dx * dx + dy * dy + dz * dz < reach * reach;
           }
         };
-        scan(k + 1, cell_start_[cell + 1]);  // own cell: higher indices only
-        for (int s = 0; s < shell_size; ++s) scan(cell_start_[shell[s]], cell_start_[shell[s] + 1]);
+        scan(k + 1, tail_end);  // own cell: higher indices only
+        for (int r = merged; r < runs; ++r) scan(run_from[r], run_to[r]);
         found.resize(first + count);
         found.insert(found.end(), grain_intruders_.begin() + grain_intruder_offsets_[i],
                      grain_intruders_.begin() + grain_intruder_offsets_[i + 1]);
