@@ -12,7 +12,9 @@ void ThreadDomain::enter(Particles& p, const NeighborList& list, const ForcePara
   const int* offsets = list.neighbor_offsets().data();
   const int* neighbors = list.neighbors().data();
   ghosts_.clear(), exported_.clear(), exported_global_.clear();
-  whole_ = begin == 0 && end == int(p.size());
+  // Only a team of one may take `p`: with fewer particles than threads one
+  // block can hold them all while the others still read `p`.
+  whole_ = omp_get_num_threads() == 1;
   if (whole_) {
     std::swap(particles, p);
     this->list = {offsets, neighbors, m};

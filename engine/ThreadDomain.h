@@ -36,8 +36,8 @@ inline void thread_block(int n, int& begin, int& end) {
 class ThreadDomain {
  public:
   // Takes particles begin..end of `p` and, as ghosts, every other particle
-  // their lists name. A domain that holds the whole bed takes `p` itself
-  // (leave() gives it back): one thread copies nothing.
+  // their lists name. The domain of a team of one takes `p` itself (leave()
+  // gives it back): one thread copies nothing.
   void enter(Particles& p, const NeighborList& list, const ForceParameters& k, bool rotation, int begin, int end);
   // Once the first `threads` domains of `team` have entered: where each ghost
   // is published.
@@ -63,7 +63,7 @@ class ThreadDomain {
 
  private:
   int begin_ = 0, end_ = 0, stride_ = 0;  // stride_: doubles per published particle
-  bool whole_ = false;                    // holds the whole bed, taken rather than copied
+  bool whole_ = false;                    // took `p` itself
   std::vector<double> inv_radius_;
   std::vector<int> offsets_, neighbors_;  // the block's lists, in local indices
   std::vector<int> ghosts_;               // global indices, ascending

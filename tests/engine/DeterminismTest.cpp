@@ -78,6 +78,31 @@ TEST_P(Determinism, SameBitsForOneTwoAndThreeThreads) {
   }
 }
 
+// Fewer grains than threads leaves some threads an empty block, and one
+// thread's block may hold every grain while the others still start.
+TEST(FewGrains, SameBitsWhenThreadsOutnumberGrains) {
+  Scene scene;
+  scene.bed.intruders.clear();
+  for (int grains : {1, 2}) {
+    Particles p;
+    for (int k = 0; k < grains; ++k) p.add(7.5e-4, 2000, 1.2e-3 * k, 0, 1e-3 + 1.6e-3 * k);
+    p.grain_count = p.size();
+    p.velocity.x[0] = 0.2;
+    omp_set_num_threads(1);
+    Simulation one(scene, p);
+    one.advance(3000);  // 15 ms: the grains fall, meet the floor and each other
+    EXPECT_NE(one.particles().position.x, p.position.x);
+    for (int threads : {2, 3}) {
+      omp_set_num_threads(threads);
+      Simulation many(scene, p);
+      many.advance(3000);
+      EXPECT_EQ(first_difference(one.particles(), many.particles()), "") << grains << " grains, " << threads
+                                                                          << " threads";
+    }
+  }
+  omp_set_num_threads(2);
+}
+
 // Run on one thread: the bits do not depend on the thread count (above), and a
 // second thread's barriers are expensive on a shared machine.
 TEST_P(Determinism, ResumedRunEndsBitwiseEqual) {
