@@ -5,19 +5,19 @@
 
 namespace segsweep {
 
-void ThreadDomain::enter(Particles& p, const NeighborList& list, const ForceParameters& k, bool rotation, int begin,
+void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForceParameters& k, bool rotation, int begin,
                          int end) {
   begin_ = begin, end_ = end;
   const int m = own();
-  const int* offsets = list.neighbor_offsets().data();
-  const int* neighbors = list.neighbors().data();
+  const int* offsets = lists.neighbor_offsets().data();
+  const int* neighbors = lists.neighbors().data();
   ghosts_.clear(), exported_.clear(), exported_global_.clear();
   // Only a team of one may take `p`: with fewer particles than threads one
   // block can hold them all while the others still read `p`.
   whole_ = omp_get_num_threads() == 1;
   if (whole_) {
     std::swap(particles, p);
-    this->list = {offsets, neighbors, m};
+    list = {offsets, neighbors, m};
   } else {
     // Lists are symmetric: a block particle with a partner elsewhere is that
     // partner's ghost in the other domain.
@@ -38,7 +38,7 @@ void ThreadDomain::enter(Particles& p, const NeighborList& list, const ForcePara
     for (int i = 0; i <= m; ++i) offsets_[i] = offsets[begin + i] - first;
     neighbors_.resize(offsets[end] - first);
     for (int e = first; e < offsets[end]; ++e) neighbors_[e - first] = local(neighbors[e]);
-    this->list = {offsets_.data(), neighbors_.data(), m};
+    list = {offsets_.data(), neighbors_.data(), m};
 
     particles.grain_count = 0;  // unused: the block's grains and intruders are told apart by index in p
     particles.position_derivatives.resize(p.position_derivatives.size());
@@ -60,10 +60,10 @@ void ThreadDomain::enter(Particles& p, const NeighborList& list, const ForcePara
   for (std::size_t i = 0; i < local_count; ++i) inv_radius_[i] = 1.0 / particles.radius[i];
   force = k;
   force.inv_radius = inv_radius_.data();
-  contacts.prepare(particles, this->list, force, rotation);
+  contacts.prepare(particles, list, force, rotation);
   acceleration.resize(m);
   if (rotation) angular_acceleration.resize(m);
-  const Vec3Array& at_build = list.reference();
+  const Vec3Array& at_build = lists.reference();
   reference.x.assign(at_build.x.begin() + begin, at_build.x.begin() + end);
   reference.y.assign(at_build.y.begin() + begin, at_build.y.begin() + end);
   reference.z.assign(at_build.z.begin() + begin, at_build.z.begin() + end);

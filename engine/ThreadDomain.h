@@ -38,7 +38,7 @@ class ThreadDomain {
   // Takes particles begin..end of `p` and, as ghosts, every other particle
   // their lists name. The domain of a team of one takes `p` itself (leave()
   // gives it back): one thread copies nothing.
-  void enter(Particles& p, const NeighborList& list, const ForceParameters& k, bool rotation, int begin, int end);
+  void enter(Particles& p, const NeighborList& lists, const ForceParameters& k, bool rotation, int begin, int end);
   // Once the first `threads` domains of `team` have entered: where each ghost
   // is published.
   void connect(const std::vector<ThreadDomain>& team, int threads);
@@ -51,15 +51,14 @@ class ThreadDomain {
   void leave(Particles& p);
 
   int own() const { return end_ - begin_; }
-  int begin() const { return begin_; }
 
-  Particles particles;  // the block, then the ghosts
-  ListView list;        // the block's lists, in local indices
+  Particles particles;    // the block, then the ghosts
+  ListView list;          // the block's lists, in local indices
   ForceParameters force;  // with this domain's inverse radii
   ContactData contacts;
   Vec3Array acceleration, angular_acceleration;
-  Vec3Array reference;       // the block's positions at the neighbour build
-  Displacement moved[2];     // since the build, at the last two steps (by parity)
+  Vec3Array reference;    // the block's positions at the neighbour build
+  Displacement moved[2];  // since the build, at the last two steps (by parity)
 
  private:
   int begin_ = 0, end_ = 0, stride_ = 0;  // stride_: doubles per published particle
