@@ -11,7 +11,7 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
   const int m = own();
   const int* offsets = lists.neighbor_offsets().data();
   const int* neighbors = lists.neighbors().data();
-  ghosts_.clear(), exported_.clear(), exported_global_.clear();
+  ghosts_.clear(), exported_.clear();
   // Only a team of one may take `p`: with fewer particles than threads one
   // block can hold them all while the others still read `p`.
   whole_ = omp_get_num_threads() == 1;
@@ -25,7 +25,7 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
       bool read_elsewhere = false;
       for (int e = offsets[i]; e < offsets[i + 1]; ++e)
         if (neighbors[e] < begin || neighbors[e] >= end) ghosts_.push_back(neighbors[e]), read_elsewhere = true;
-      if (read_elsewhere) exported_.push_back(i - begin), exported_global_.push_back(i);
+      if (read_elsewhere) exported_.push_back(i - begin);
     }
     std::sort(ghosts_.begin(), ghosts_.end());
     ghosts_.erase(std::unique(ghosts_.begin(), ghosts_.end()), ghosts_.end());
@@ -78,9 +78,10 @@ void ThreadDomain::connect(const std::vector<ThreadDomain>& team, int threads) {
     const int j = ghosts_[g];
     int owner = 0;
     while (owner + 1 < threads && team[owner + 1].begin_ <= j) ++owner;
-    const std::vector<int>& published = team[owner].exported_global_;
+    const std::vector<int>& published = team[owner].exported_;
     ghost_owner_[g] = owner;
-    ghost_slot_[g] = int(std::lower_bound(published.begin(), published.end(), j) - published.begin());
+    ghost_slot_[g] = int(std::lower_bound(published.begin(), published.end(), j - team[owner].begin_) -
+                         published.begin());
   }
 }
 

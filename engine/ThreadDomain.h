@@ -66,8 +66,7 @@ class ThreadDomain {
   std::vector<double> inv_radius_;
   std::vector<int> offsets_, neighbors_;  // the block's lists, in local indices
   std::vector<int> ghosts_;               // global indices, ascending
-  std::vector<int> exported_;             // local indices of block particles other domains read
-  std::vector<int> exported_global_;      // the same, global, ascending
+  std::vector<int> exported_;             // local indices, ascending, of block particles other domains read
   std::vector<int> ghost_owner_, ghost_slot_;
   std::vector<double> outbox_[2];
 };
