@@ -45,36 +45,60 @@ struct ListView {
   int count;
 };
 
-// Per-neighbour quantities that only change when the lists are rebuilt, and
-// each step's contacts.
+// The pairs a domain computes, fixed between neighbour builds, and each
+// step's contacts.
+//
+// Each contact is computed once, by one of its bodies: a pair of the block's
+// own particles by the lower index, a pair with a ghost by the block's
+// particle. A list runs, in ascending index of the whole bed: ghosts below
+// the block, the block's lower particles (their contacts are computed by
+// them), its higher ones, ghosts above. The partner takes the force negated,
+// which is the force computed from its own side to the last bit (every term
+// changes sign exactly, and n × S is the same).
 struct ContactData {
-  std::vector<double> stiffness, reduced_mass;  // Y_ij, m_ij of each neighbour entry
-  std::vector<double> reach2;                   // (R_i + R_j)²: in contact below it
-  // The entries in contact this step, compacted within each thread's own range
-  // of entries, with both bodies, and their force on the particle and n × S:
-  // the force kernel runs over contacts only, in SIMD lanes.
-  std::vector<int> contact_entry, contact_particle, contact_partner;
-  std::vector<int> contacts_end;  // per particle, one past its last contact
-  std::vector<int> touching;      // per particle, scratch of the sum pass
+  // Per computed pair, in list order of its computing particle: the bodies,
+  // Y_ij, m_ij and (R_i + R_j)², in contact below it.
+  std::vector<int> pair_particle, pair_partner;
+  std::vector<double> stiffness, reduced_mass, reach2;
+  // Per particle: its pairs (ghosts below the block from pair_begin, the rest
+  // from pair_mid) and where its contacts computed by lower partners go.
+  std::vector<int> pair_begin, pair_mid, incoming_begin;
+  // Each step: the pairs in contact, compacted, with the force on the
+  // computing particle and n × S (the force kernel runs over contacts only, in
+  // SIMD lanes); per pair the contacts before it; per particle its contacts
+  // computed by lower partners, in list order.
+  std::vector<int> contact_pair, contacts_before, incoming, incoming_count;
+  std::vector<int> touching;  // per particle, scratch of the sum pass
   Vec3Array contact_force, contact_moment;
 
   void prepare(const Particles& p, ListView list, const ForceParameters& k, bool rotation) {
-    const std::size_t entries = std::size_t(list.offsets[list.count]);
     const int n = list.count;
-    stiffness.resize(entries), reduced_mass.resize(entries), reach2.resize(entries);
-    contact_entry.resize(entries), contact_particle.resize(entries), contact_partner.resize(entries);
-    contacts_end.resize(n), touching.resize(n);
-    contact_force.resize(entries);
-    if (rotation) contact_moment.resize(entries);
     const int *offsets = list.offsets, *neighbors = list.neighbors;
-    for (int i = 0; i < n; ++i)
-      for (int e = offsets[i]; e < offsets[i + 1]; ++e) {
-        const int j = neighbors[e];
-        stiffness[e] = contact::hertz_stiffness(k.grain.modulus, k.inv_radius[i], k.inv_radius[j]);
-        reduced_mass[e] = contact::reduced_mass(p.inv_mass[i], p.inv_mass[j]);
-        const double reach = p.radius[i] + p.radius[j];
-        reach2[e] = reach * reach;
-      }
+    pair_particle.clear(), pair_partner.clear(), stiffness.clear(), reduced_mass.clear(), reach2.clear();
+    pair_begin.resize(n + 1), pair_mid.resize(n), incoming_begin.resize(n);
+    int lower_pairs = 0;
+    auto add = [&](int i, int j) {
+      pair_particle.push_back(i), pair_partner.push_back(j);
+      stiffness.push_back(contact::hertz_stiffness(k.grain.modulus, k.inv_radius[i], k.inv_radius[j]));
+      reduced_mass.push_back(contact::reduced_mass(p.inv_mass[i], p.inv_mass[j]));
+      const double reach = p.radius[i] + p.radius[j];
+      reach2.push_back(reach * reach);
+    };
+    for (int i = 0; i < n; ++i) {
+      pair_begin[i] = int(pair_particle.size());
+      int e = offsets[i];
+      for (; e < offsets[i + 1] && neighbors[e] >= n; ++e) add(i, neighbors[e]);
+      pair_mid[i] = int(pair_particle.size());
+      incoming_begin[i] = lower_pairs;
+      for (; e < offsets[i + 1] && neighbors[e] < i; ++e) ++lower_pairs;
+      for (; e < offsets[i + 1]; ++e) add(i, neighbors[e]);
+    }
+    pair_begin[n] = int(pair_particle.size());
+    const std::size_t pairs = pair_particle.size();
+    contact_pair.resize(pairs), contacts_before.resize(pairs + 1);
+    incoming.resize(lower_pairs), incoming_count.resize(n), touching.resize(n);
+    contact_force.resize(pairs);
+    if (rotation) contact_moment.resize(pairs);
   }
 };
 
@@ -113,19 +137,15 @@ template <bool Friction, bool Rotation>
 inline Vec3 load(const Vec3Array& a, int i) { return Vec3(a.x[i], a.y[i], a.z[i]); }
 inline void store(Vec3Array& a, int i, const Vec3& v) { a.x[i] = v.x(), a.y[i] = v.y(), a.z[i] = v.z(); }
 
-// Two loops over this thread's block. The first finds the listed neighbours
-// in contact and compacts them; the second, free of the unpredictable contact
-// branch, computes their forces in SIMD lanes (on plain components: the
-// vectoriser sees through no Eigen temporaries). The arithmetic is
-// contact_force's, operation for operation. Each contact is computed by both
-// its bodies, each from its own side: every term is the other side's negated
-// exactly (n × S is the same), so the two forces are equal and opposite to
-// the last bit.
+// Two loops over this domain's pairs. The first finds those in contact and
+// compacts them; the second, free of the unpredictable contact branch,
+// computes their forces in SIMD lanes (on plain components: the vectoriser
+// sees through no Eigen temporaries). The arithmetic is contact_force's,
+// operation for operation. The first loop, one flat run over the pairs, is
+// most of a step's time.
 template <bool Rotation, bool GrainFriction, bool Periodic>
 SEGSWEEP_HOT_LOOP void contact_pass(const Particles& p, ListView list, const ForceParameters& k,
-                                    ContactData& data, int begin, int end) {
-  const int *offsets = list.offsets, *neighbors = list.neighbors;
-  const int first = offsets[begin];
+                                    ContactData& data) {
   const double side = k.periodic_side;
   const double *__restrict px = p.position.x.data(), *__restrict py = p.position.y.data(),
                            *__restrict pz = p.position.z.data();
@@ -139,35 +159,30 @@ SEGSWEEP_HOT_LOOP void contact_pass(const Particles& p, ListView list, const For
     if constexpr (Periodic) dx = minimum_image(dx, side), dy = minimum_image(dy, side);
   };
 
-  int* __restrict contact_entry = data.contact_entry.data() + first;
-  int* __restrict contact_particle = data.contact_particle.data() + first;
-  int* __restrict contact_partner = data.contact_partner.data() + first;
-  int* __restrict contacts_end = data.contacts_end.data();
+  const int pairs = int(data.pair_particle.size());
+  const int *__restrict particle = data.pair_particle.data(), *__restrict partner = data.pair_partner.data();
   const double* __restrict reach2 = data.reach2.data();
+  int *__restrict contact_pair = data.contact_pair.data(), *__restrict before = data.contacts_before.data();
   int contacts = 0;
-  for (int i = begin; i < end; ++i) {
-    for (int e = offsets[i]; e < offsets[i + 1]; ++e) {
-      const int j = neighbors[e];
-      double dx, dy, dz;
-      separation(i, j, dx, dy, dz);
-      contact_entry[contacts] = e, contact_particle[contacts] = i, contact_partner[contacts] = j;
-      contacts += dx * dx + dy * dy + dz * dz < reach2[e];
-    }
-    contacts_end[i] = first + contacts;
+  for (int h = 0; h < pairs; ++h) {
+    double dx, dy, dz;
+    separation(particle[h], partner[h], dx, dy, dz);
+    contact_pair[contacts] = h, before[h] = contacts;
+    contacts += dx * dx + dy * dy + dz * dz < reach2[h];
   }
+  before[pairs] = contacts;
 
   const double* __restrict stiffness = data.stiffness.data();
   const double* __restrict reduced_mass = data.reduced_mass.data();
-  double *__restrict fx = data.contact_force.x.data() + first, *__restrict fy = data.contact_force.y.data() + first,
-                     *__restrict fz = data.contact_force.z.data() + first;
+  double *__restrict fx = data.contact_force.x.data(), *__restrict fy = data.contact_force.y.data(),
+                     *__restrict fz = data.contact_force.z.data();
   Vec3Array& moments = Rotation ? data.contact_moment : data.contact_force;  // written only with rotation
-  double *__restrict mx = moments.x.data() + first, *__restrict my = moments.y.data() + first,
-                     *__restrict mz = moments.z.data() + first;
+  double *__restrict mx = moments.x.data(), *__restrict my = moments.y.data(), *__restrict mz = moments.z.data();
   const Material grain = k.grain;
   const double normal_floor = k.normal_floor;
 #pragma omp simd
   for (int c = 0; c < contacts; ++c) {
-    const int e = contact_entry[c], i = contact_particle[c], j = contact_partner[c];
+    const int h = contact_pair[c], i = particle[h], j = partner[h];
     const double radius_i = radius[i], radius_j = radius[j];
     double dx, dy, dz;
     separation(i, j, dx, dy, dz);
@@ -176,8 +191,8 @@ SEGSWEEP_HOT_LOOP void contact_pass(const Particles& p, ListView list, const For
     const double nx = dx * inv, ny = dy * inv, nz = dz * inv;
     const double ux = vx[i] - vx[j], uy = vy[i] - vy[j], uz = vz[i] - vz[j];
     const double normal_speed = ux * nx + uy * ny + uz * nz;
-    const double normal = contact::normal_force(stiffness[e], radius_i + radius_j - distance, grain.gamma_n,
-                                                reduced_mass[e], normal_speed, normal_floor);
+    const double normal = contact::normal_force(stiffness[h], radius_i + radius_j - distance, grain.gamma_n,
+                                                reduced_mass[h], normal_speed, normal_floor);
     double force_x = normal * nx, force_y = normal * ny, force_z = normal * nz;
     if constexpr (GrainFriction) {
       double sx = ux - normal_speed * nx, sy = uy - normal_speed * ny, sz = uz - normal_speed * nz;
@@ -187,12 +202,22 @@ SEGSWEEP_HOT_LOOP void contact_pass(const Particles& p, ListView list, const For
         sx += ny * oz - nz * oy, sy += nz * ox - nx * oz, sz += nx * oy - ny * ox;
       }
       const double scale = contact::shear_scale(std::sqrt(sx * sx + sy * sy + sz * sz), grain.gamma_s,
-                                                reduced_mass[e], grain.friction, normal);
+                                                reduced_mass[h], grain.friction, normal);
       const double tx = -scale * sx, ty = -scale * sy, tz = -scale * sz;
       force_x += tx, force_y += ty, force_z += tz;
       if constexpr (Rotation) mx[c] = ny * tz - nz * ty, my[c] = nz * tx - nx * tz, mz[c] = nx * ty - ny * tx;
     }
     fx[c] = force_x, fy[c] = force_y, fz[c] = force_z;
+  }
+
+  // Each block partner learns its contacts, in ascending index of the body
+  // that computed them (its list order).
+  int *__restrict incoming = data.incoming.data(), *__restrict incoming_count = data.incoming_count.data();
+  const int* __restrict incoming_begin = data.incoming_begin.data();
+  std::fill(incoming_count, incoming_count + list.count, 0);
+  for (int c = 0; c < contacts; ++c) {
+    const int j = partner[contact_pair[c]];
+    if (j < list.count) incoming[incoming_begin[j] + incoming_count[j]++] = c;
   }
 }
 
@@ -205,9 +230,15 @@ SEGSWEEP_HOT_LOOP void contact_pass(const Particles& p, ListView list, const For
 template <bool Gravity, bool Rotation, bool WallFriction, bool LateralWall>
 SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForceParameters& k,
                                 ContactData& data, WallMotion wall, Vec3Array& acceleration,
-                                Vec3Array& angular_acceleration, int begin, int end) {
-  const int first = list.offsets[begin];
-  const int* __restrict contacts_end = data.contacts_end.data();
+                                Vec3Array& angular_acceleration) {
+  const int begin = 0, end = list.count;
+  // Contacts are counted at pair boundaries: a particle's pairs from
+  // pair_begin, pair_mid and pair_begin of the next hold its contacts from
+  // before[] of each.
+  const int *__restrict before = data.contacts_before.data(), *__restrict pair_begin = data.pair_begin.data(),
+                        *__restrict pair_mid = data.pair_mid.data();
+  const int *__restrict incoming = data.incoming.data(), *__restrict incoming_count = data.incoming_count.data();
+  const int* __restrict incoming_begin = data.incoming_begin.data();
   const double *__restrict px = p.position.x.data(), *__restrict py = p.position.y.data(),
                            *__restrict pz = p.position.z.data();
   const double *__restrict radius = p.radius.data(), *__restrict inv_mass = p.inv_mass.data(),
@@ -217,14 +248,14 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
   Vec3Array& angular = Rotation ? angular_acceleration : acceleration;  // written only with rotation
   double *__restrict bx = angular.x.data(), *__restrict by = angular.y.data(), *__restrict bz = angular.z.data();
   int* __restrict flagged = data.touching.data() + begin;
-  auto contacts_begin = [&](int i) { return i == begin ? first : contacts_end[i - 1]; };
   auto clear2 = [&](int i) {
     const double clear = (k.cylinder_radius - radius[i]) * (1 - 1e-9);
     return clear * clear;
   };
 #pragma omp simd
   for (int i = begin; i < end; ++i) {
-    bool touching = contacts_end[i] > contacts_begin(i) || radius[i] - (pz[i] - wall.z) > 0;
+    bool touching = before[pair_begin[i + 1]] > before[pair_begin[i]] || incoming_count[i] > 0 ||
+                    radius[i] - (pz[i] - wall.z) > 0;
     if constexpr (LateralWall) touching = touching || px[i] * px[i] + py[i] * py[i] > clear2(i);
     flagged[i - begin] = touching;
     ax[i] = 0.0 * inv_mass[i], ay[i] = 0.0 * inv_mass[i], az[i] = 0.0 * inv_mass[i];
@@ -246,10 +277,18 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
   for (int b = 0; b < count; ++b) {
     const int i = busy[b];
     Vec3 force = Vec3::Zero(), moment = Vec3::Zero();
-    for (int c = contacts_begin(i); c < contacts_end[i]; ++c) {
+    auto add = [&](int c) {
       force += load(data.contact_force, c);
       if constexpr (Rotation) moment += load(data.contact_moment, c);
+    };
+    const int mid = before[pair_mid[i]];
+    for (int c = before[pair_begin[i]]; c < mid; ++c) add(c);
+    for (int k = incoming_begin[i]; k < incoming_begin[i] + incoming_count[i]; ++k) {
+      const int c = incoming[k];
+      force -= load(data.contact_force, c);
+      if constexpr (Rotation) moment += load(data.contact_moment, c);
     }
+    for (int c = mid; c < before[pair_begin[i + 1]]; ++c) add(c);
 
     const double radius_i = radius[i], inv_radius_i = k.inv_radius[i];
     auto spin = [&] {
@@ -289,15 +328,14 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
 
 }  // namespace detail
 
-// The accelerations of particles begin..end of a particle set.
+// The accelerations of the particles a list covers.
 template <bool Gravity, bool Rotation, bool GrainFriction, bool WallFriction, bool LateralWall,
           bool Periodic>
 void compute_accelerations(const Particles& p, ListView list, const ForceParameters& k, ContactData& data,
-                           WallMotion wall, Vec3Array& acceleration, Vec3Array& angular_acceleration, int begin,
-                           int end) {
-  detail::contact_pass<Rotation, GrainFriction, Periodic>(p, list, k, data, begin, end);
+                           WallMotion wall, Vec3Array& acceleration, Vec3Array& angular_acceleration) {
+  detail::contact_pass<Rotation, GrainFriction, Periodic>(p, list, k, data);
   detail::sum_pass<Gravity, Rotation, WallFriction, LateralWall>(p, list, k, data, wall, acceleration,
-                                                                 angular_acceleration, begin, end);
+                                                                 angular_acceleration);
 }
 
 }  // namespace segsweep

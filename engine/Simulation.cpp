@@ -156,7 +156,7 @@ void Simulation::store_accelerations() {
     compute_accelerations<E::gravity, E::rotation, E::grain_friction, E::wall_friction, E::lateral_wall,
                           E::periodic_sides>(d.particles, d.list, d.force, d.contacts,
                                              WallMotion::at<E::vibration>(scene_.vibration, time()),
-                                             d.acceleration, d.angular_acceleration, 0, d.own());
+                                             d.acceleration, d.angular_acceleration);
     auto store = [&](const Vec3Array& from, Vec3Array& to) {
       std::copy(from.x.begin(), from.x.end(), to.x.begin());
       std::copy(from.y.begin(), from.y.end(), to.y.begin());
@@ -219,7 +219,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         const WallMotion wall = WallMotion::at<E::vibration>(scene_.vibration, double(step + 1) * scene_.time_step);
         compute_accelerations<E::gravity, E::rotation, E::grain_friction, E::wall_friction, E::lateral_wall,
                               E::periodic_sides>(d.particles, d.list, d.force, d.contacts, wall, d.acceleration,
-                                                 d.angular_acceleration, 0, own);
+                                                 d.angular_acceleration);
         const int parity = int(step & 1);
         if (step + 1 == last) {
           integrator.template correct<E::rotation, false>(q, 0, own, acceleration, angular);
