@@ -132,7 +132,7 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
     const int t = omp_get_thread_num(), threads = omp_get_num_threads();
 #pragma omp single
     block_partners_.resize(threads);
-    std::vector<int>& found = block_partners_[t];
+    std::vector<int>& found = block_partners_[t].partners;
     found.clear();
     auto first_cell = [&](int thread) {
       const int grain = int(std::int64_t(grains) * thread / threads);

@@ -76,7 +76,12 @@ class NeighborList {
   std::vector<int> cell_start_, cell_items_, cell_of_;
   Vec3Array sorted_;  // grain coordinates and radii in cell order
   std::vector<double> sorted_radius_;
-  std::vector<std::vector<int>> block_partners_;  // per thread, reused across builds
+  // Per thread, reused across builds; a cache line each, or every push of
+  // one thread would move the other's vector header between cores.
+  struct alignas(64) Found {
+    std::vector<int> partners;
+  };
+  std::vector<Found> block_partners_;
   // Intruder partners of each small grain, and of each intruder the intruders
   // of higher index (both CSR).
   std::vector<int> grain_intruder_offsets_, grain_intruders_;
