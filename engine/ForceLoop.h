@@ -231,7 +231,7 @@ template <bool Gravity, bool Rotation, bool WallFriction, bool LateralWall>
 SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForceParameters& k,
                                 ContactData& data, WallMotion wall, Vec3Array& acceleration,
                                 Vec3Array& angular_acceleration) {
-  const int begin = 0, end = list.count;
+  const int n = list.count;
   // Contacts are counted at pair boundaries: a particle's pairs from
   // pair_begin, pair_mid and pair_begin of the next hold its contacts from
   // before[] of each.
@@ -247,17 +247,17 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
                      *__restrict az = acceleration.z.data();
   Vec3Array& angular = Rotation ? angular_acceleration : acceleration;  // written only with rotation
   double *__restrict bx = angular.x.data(), *__restrict by = angular.y.data(), *__restrict bz = angular.z.data();
-  int* __restrict flagged = data.touching.data() + begin;
+  int* __restrict flagged = data.touching.data();
   auto clear2 = [&](int i) {
     const double clear = (k.cylinder_radius - radius[i]) * (1 - 1e-9);
     return clear * clear;
   };
 #pragma omp simd
-  for (int i = begin; i < end; ++i) {
+  for (int i = 0; i < n; ++i) {
     bool touching = before[pair_begin[i + 1]] > before[pair_begin[i]] || incoming_count[i] > 0 ||
                     radius[i] - (pz[i] - wall.z) > 0;
     if constexpr (LateralWall) touching = touching || px[i] * px[i] + py[i] * py[i] > clear2(i);
-    flagged[i - begin] = touching;
+    flagged[i] = touching;
     ax[i] = 0.0 * inv_mass[i], ay[i] = 0.0 * inv_mass[i], az[i] = 0.0 * inv_mass[i];
     if constexpr (Gravity) az[i] -= k.gravity;
     if constexpr (Rotation) {
@@ -267,8 +267,8 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
   }
   int* const busy = flagged;  // compacted in place: busy[b] is written after flagged[b] is read
   int count = 0;
-  for (int i = begin; i < end; ++i) {
-    const int touching = flagged[i - begin];
+  for (int i = 0; i < n; ++i) {
+    const int touching = flagged[i];
     busy[count] = i;
     count += touching;
   }
@@ -283,8 +283,8 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
     };
     const int mid = before[pair_mid[i]];
     for (int c = before[pair_begin[i]]; c < mid; ++c) add(c);
-    for (int k = incoming_begin[i]; k < incoming_begin[i] + incoming_count[i]; ++k) {
-      const int c = incoming[k];
+    for (int slot = incoming_begin[i]; slot < incoming_begin[i] + incoming_count[i]; ++slot) {
+      const int c = incoming[slot];
       force -= load(data.contact_force, c);
       if constexpr (Rotation) moment += load(data.contact_moment, c);
     }
