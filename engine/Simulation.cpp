@@ -216,6 +216,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
                                         d.angular_acceleration.z.data()};
       const int own = d.own();
       for (std::int64_t step = first; step < last;) {
+        d.claim(int(step & 1));
         const WallMotion wall = WallMotion::at<E::vibration>(scene_.vibration, double(step + 1) * scene_.time_step);
         compute_accelerations<E::gravity, E::rotation, E::grain_friction, E::wall_friction, E::lateral_wall,
                               E::periodic_sides>(d.particles, d.list, d.force, d.contacts, wall, d.acceleration,
