@@ -4,8 +4,9 @@
 // and reads no memory here (rotation off never touches an Ω array).
 //
 // Each thread computes the forces on the particles of its own ThreadDomain:
-// their neighbours in contact, in the list's fixed order, then their wall
-// contacts and gravity. Same bits for any thread count, no atomics.
+// each contact once (ContactData says by which body), summed by every body in
+// the list's fixed order, then their wall contacts and gravity. Same bits for
+// any thread count, no atomics.
 //
 // Walls are smeared wall grains (DESIGN §1): a grain touching the floor or the
 // cylinder's inner surface meets a sphere of radius R_w, infinitely massive, not
@@ -277,18 +278,16 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
   for (int b = 0; b < count; ++b) {
     const int i = busy[b];
     Vec3 force = Vec3::Zero(), moment = Vec3::Zero();
-    auto add = [&](int c) {
-      force += load(data.contact_force, c);
+    // A contact a partner computed acts on i negated; n × S is the same.
+    auto add = [&](int c, bool computed_here) {
+      if (computed_here) force += load(data.contact_force, c);
+      else force -= load(data.contact_force, c);
       if constexpr (Rotation) moment += load(data.contact_moment, c);
     };
     const int mid = before[pair_mid[i]];
-    for (int c = before[pair_begin[i]]; c < mid; ++c) add(c);
-    for (int slot = incoming_begin[i]; slot < incoming_begin[i] + incoming_count[i]; ++slot) {
-      const int c = incoming[slot];
-      force -= load(data.contact_force, c);
-      if constexpr (Rotation) moment += load(data.contact_moment, c);
-    }
-    for (int c = mid; c < before[pair_begin[i + 1]]; ++c) add(c);
+    for (int c = before[pair_begin[i]]; c < mid; ++c) add(c, true);
+    for (int slot = incoming_begin[i]; slot < incoming_begin[i] + incoming_count[i]; ++slot) add(incoming[slot], false);
+    for (int c = mid; c < before[pair_begin[i + 1]]; ++c) add(c, true);
 
     const double radius_i = radius[i], inv_radius_i = k.inv_radius[i];
     auto spin = [&] {

@@ -216,12 +216,12 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
                                         d.angular_acceleration.z.data()};
       const int own = d.own();
       for (std::int64_t step = first; step < last;) {
-        d.claim(int(step & 1));
+        const int parity = int(step & 1);
+        d.claim(parity);
         const WallMotion wall = WallMotion::at<E::vibration>(scene_.vibration, double(step + 1) * scene_.time_step);
         compute_accelerations<E::gravity, E::rotation, E::grain_friction, E::wall_friction, E::lateral_wall,
                               E::periodic_sides>(d.particles, d.list, d.force, d.contacts, wall, d.acceleration,
                                                  d.angular_acceleration);
-        const int parity = int(step & 1);
         if (step + 1 == last) {
           integrator.template correct<E::rotation, false>(q, 0, own, acceleration, angular);
           d.moved[parity] = {};
