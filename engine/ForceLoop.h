@@ -20,6 +20,7 @@
 
 #include "PeriodicImage.h"
 #include "ContactLaw.h"
+#include "Effects.h"
 #include "HotLoop.h"
 #include "Particles.h"
 #include "Scene.h"
@@ -56,14 +57,20 @@ struct ListView {
 // them), its higher ones, ghosts above. The partner takes the force negated,
 // which is the force computed from its own side to the last bit (every term
 // changes sign exactly, and n × S is the same).
+//
+// The pairs of the block's own particles come first, then those with ghosts:
+// the own ones need nothing from other threads, so a thread finds and
+// computes them while the ghosts' states are on their way.
 struct ContactData {
-  // Per computed pair, in list order of its computing particle: the bodies,
-  // Y_ij, m_ij and (R_i + R_j)², in contact below it.
+  // Per computed pair: the bodies, Y_ij, m_ij and (R_i + R_j)², in contact
+  // below it. The own pairs from 0 to ghost_begin[0], in list order of their
+  // computing particle; then the ghost pairs, likewise.
   std::vector<int> pair_particle, pair_partner;
   std::vector<double> stiffness, reduced_mass, reach2;
-  // Per particle: its pairs (ghosts below the block from pair_begin, the rest
-  // from pair_mid) and where its contacts computed by lower partners go.
-  std::vector<int> pair_begin, pair_mid, incoming_begin;
+  // Per particle: its own pairs from own_begin, its pairs with ghosts below
+  // the block from ghost_begin, above it from ghost_mid; where its contacts
+  // computed by lower partners go.
+  std::vector<int> own_begin, ghost_begin, ghost_mid, incoming_begin;
   // Each step: the pairs in contact, compacted, with the force on the
   // computing particle and n × S (the force kernel runs over contacts only, in
   // SIMD lanes); per pair the contacts before it; per particle its contacts
@@ -72,12 +79,14 @@ struct ContactData {
   std::vector<int> touching;  // per particle, scratch of the sum pass
   Vec3Array contact_force, contact_moment;
 
+  int own_pairs() const { return ghost_begin.empty() ? 0 : ghost_begin[0]; }
+  int pairs() const { return int(pair_particle.size()); }
+
   void prepare(const Particles& p, ListView list, const ForceParameters& k, bool rotation) {
     const int n = list.count;
     const int *offsets = list.offsets, *neighbors = list.neighbors;
     pair_particle.clear(), pair_partner.clear(), stiffness.clear(), reduced_mass.clear(), reach2.clear();
-    pair_begin.resize(n + 1), pair_mid.resize(n), incoming_begin.resize(n);
-    int lower_pairs = 0;
+    own_begin.resize(n + 1), ghost_begin.resize(n + 1), ghost_mid.resize(n), incoming_begin.resize(n);
     auto add = [&](int i, int j) {
       pair_particle.push_back(i), pair_partner.push_back(j);
       stiffness.push_back(contact::hertz_stiffness(k.grain.modulus, k.inv_radius[i], k.inv_radius[j]));
@@ -85,21 +94,30 @@ struct ContactData {
       const double reach = p.radius[i] + p.radius[j];
       reach2.push_back(reach * reach);
     };
+    int lower_pairs = 0;
     for (int i = 0; i < n; ++i) {
-      pair_begin[i] = int(pair_particle.size());
+      own_begin[i] = pairs();
+      incoming_begin[i] = lower_pairs;
+      for (int e = offsets[i]; e < offsets[i + 1]; ++e) {
+        const int j = neighbors[e];
+        if (j < i) ++lower_pairs;
+        else if (j < n) add(i, j);
+      }
+    }
+    own_begin[n] = pairs();
+    for (int i = 0; i < n; ++i) {
+      ghost_begin[i] = pairs();
       int e = offsets[i];
       for (; e < offsets[i + 1] && neighbors[e] >= n; ++e) add(i, neighbors[e]);
-      pair_mid[i] = int(pair_particle.size());
-      incoming_begin[i] = lower_pairs;
-      for (; e < offsets[i + 1] && neighbors[e] < i; ++e) ++lower_pairs;
-      for (; e < offsets[i + 1]; ++e) add(i, neighbors[e]);
+      ghost_mid[i] = pairs();
+      for (; e < offsets[i + 1]; ++e)
+        if (neighbors[e] >= n) add(i, neighbors[e]);
     }
-    pair_begin[n] = int(pair_particle.size());
-    const std::size_t pairs = pair_particle.size();
-    contact_pair.resize(pairs), contacts_before.resize(pairs + 1);
+    ghost_begin[n] = pairs();
+    contact_pair.resize(pairs()), contacts_before.assign(pairs() + 1, 0);
     incoming.resize(lower_pairs), incoming_count.resize(n), touching.resize(n);
-    contact_force.resize(pairs);
-    if (rotation) contact_moment.resize(pairs);
+    contact_force.resize(pairs());
+    if (rotation) contact_moment.resize(pairs());
   }
 };
 
@@ -138,41 +156,52 @@ template <bool Friction, bool Rotation>
 inline Vec3 load(const Vec3Array& a, int i) { return Vec3(a.x[i], a.y[i], a.z[i]); }
 inline void store(Vec3Array& a, int i, const Vec3& v) { a.x[i] = v.x(), a.y[i] = v.y(), a.z[i] = v.z(); }
 
-// Two loops over this domain's pairs. The first finds those in contact and
-// compacts them; the second, free of the unpredictable contact branch,
-// computes their forces in SIMD lanes (on plain components: the vectoriser
-// sees through no Eigen temporaries). The arithmetic is contact_force's,
-// operation for operation. The first loop, one flat run over the pairs, is
-// most of a step's time.
-template <bool Rotation, bool GrainFriction, bool Periodic>
-SEGSWEEP_HOT_LOOP void contact_pass(const Particles& p, ListView list, const ForceParameters& k,
-                                    ContactData& data) {
+// Finding contacts and computing their forces are two loops. The first, a
+// flat run over pairs h0..h1, compacts those in contact from contact c0 on;
+// the second, free of the unpredictable contact branch, computes their forces
+// in SIMD lanes (on plain components: the vectoriser sees through no Eigen
+// temporaries). The arithmetic is contact_force's, operation for operation.
+// The first loop is most of a step's force time.
+// The vector from particle j to particle i, the nearest image if periodic.
+template <bool Periodic>
+auto separation_in(const Particles& p, const ForceParameters& k) {
   const double side = k.periodic_side;
   const double *__restrict px = p.position.x.data(), *__restrict py = p.position.y.data(),
                            *__restrict pz = p.position.z.data();
-  const double *__restrict vx = p.velocity.x.data(), *__restrict vy = p.velocity.y.data(),
-                           *__restrict vz = p.velocity.z.data();
-  const Vec3Array& spin = Rotation ? p.omega : p.velocity;  // read only with rotation
-  const double *__restrict wx = spin.x.data(), *__restrict wy = spin.y.data(), *__restrict wz = spin.z.data();
-  const double* __restrict radius = p.radius.data();
-  auto separation = [=](int i, int j, double& dx, double& dy, double& dz) {
+  return [=](int i, int j, double& dx, double& dy, double& dz) {
     dx = px[i] - px[j], dy = py[i] - py[j], dz = pz[i] - pz[j];
     if constexpr (Periodic) dx = minimum_image(dx, side), dy = minimum_image(dy, side);
   };
+}
 
-  const int pairs = int(data.pair_particle.size());
+template <bool Periodic>
+SEGSWEEP_HOT_LOOP void find_contacts(const Particles& p, const ForceParameters& k, ContactData& data, int h0,
+                                     int h1) {
+  const auto separation = separation_in<Periodic>(p, k);
   const int *__restrict particle = data.pair_particle.data(), *__restrict partner = data.pair_partner.data();
   const double* __restrict reach2 = data.reach2.data();
   int *__restrict contact_pair = data.contact_pair.data(), *__restrict before = data.contacts_before.data();
-  int contacts = 0;
-  for (int h = 0; h < pairs; ++h) {
+  int contacts = before[h0];  // before[0] is 0
+  for (int h = h0; h < h1; ++h) {
     double dx, dy, dz;
     separation(particle[h], partner[h], dx, dy, dz);
     contact_pair[contacts] = h, before[h] = contacts;
     contacts += dx * dx + dy * dy + dz * dz < reach2[h];
   }
-  before[pairs] = contacts;
+  before[h1] = contacts;
+}
 
+template <bool Rotation, bool GrainFriction, bool Periodic>
+SEGSWEEP_HOT_LOOP void contact_forces(const Particles& p, const ForceParameters& k, ContactData& data, int c0,
+                                      int c1) {
+  const auto separation = separation_in<Periodic>(p, k);
+  const double *__restrict vx = p.velocity.x.data(), *__restrict vy = p.velocity.y.data(),
+                           *__restrict vz = p.velocity.z.data();
+  const Vec3Array& spin = Rotation ? p.omega : p.velocity;  // read only with rotation
+  const double *__restrict wx = spin.x.data(), *__restrict wy = spin.y.data(), *__restrict wz = spin.z.data();
+  const double* __restrict radius = p.radius.data();
+  const int *__restrict particle = data.pair_particle.data(), *__restrict partner = data.pair_partner.data();
+  const int* __restrict contact_pair = data.contact_pair.data();
   const double* __restrict stiffness = data.stiffness.data();
   const double* __restrict reduced_mass = data.reduced_mass.data();
   double *__restrict fx = data.contact_force.x.data(), *__restrict fy = data.contact_force.y.data(),
@@ -182,7 +211,7 @@ SEGSWEEP_HOT_LOOP void contact_pass(const Particles& p, ListView list, const For
   const Material grain = k.grain;
   const double normal_floor = k.normal_floor;
 #pragma omp simd
-  for (int c = 0; c < contacts; ++c) {
+  for (int c = c0; c < c1; ++c) {
     const int h = contact_pair[c], i = particle[h], j = partner[h];
     const double radius_i = radius[i], radius_j = radius[j];
     double dx, dy, dz;
@@ -210,15 +239,20 @@ SEGSWEEP_HOT_LOOP void contact_pass(const Particles& p, ListView list, const For
     }
     fx[c] = force_x, fy[c] = force_y, fz[c] = force_z;
   }
+}
 
-  // Each block partner learns its contacts, in ascending index of the body
-  // that computed them (its list order).
+// Each block partner learns its contacts, in ascending index of the body that
+// computed them (its list order). Only own pairs have a block partner.
+inline void collect_incoming(ContactData& data, int n) {
+  const int* __restrict partner = data.pair_partner.data();
+  const int* __restrict contact_pair = data.contact_pair.data();
   int *__restrict incoming = data.incoming.data(), *__restrict incoming_count = data.incoming_count.data();
   const int* __restrict incoming_begin = data.incoming_begin.data();
-  std::fill(incoming_count, incoming_count + list.count, 0);
+  std::fill(incoming_count, incoming_count + n, 0);
+  const int contacts = data.contacts_before[data.own_pairs()];
   for (int c = 0; c < contacts; ++c) {
     const int j = partner[contact_pair[c]];
-    if (j < list.count) incoming[incoming_begin[j] + incoming_count[j]++] = c;
+    incoming[incoming_begin[j] + incoming_count[j]++] = c;
   }
 }
 
@@ -233,11 +267,11 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
                                 ContactData& data, WallMotion wall, Vec3Array& acceleration,
                                 Vec3Array& angular_acceleration) {
   const int n = list.count;
-  // Contacts are counted at pair boundaries: a particle's pairs from
-  // pair_begin, pair_mid and pair_begin of the next hold its contacts from
-  // before[] of each.
-  const int *__restrict before = data.contacts_before.data(), *__restrict pair_begin = data.pair_begin.data(),
-                        *__restrict pair_mid = data.pair_mid.data();
+  // Contacts are counted at pair boundaries: a particle's contacts in a
+  // range of pairs run from before[] of its first pair to before[] of the
+  // next range's.
+  const int *__restrict before = data.contacts_before.data(), *__restrict own_begin = data.own_begin.data(),
+                        *__restrict ghost_begin = data.ghost_begin.data(), *__restrict ghost_mid = data.ghost_mid.data();
   const int *__restrict incoming = data.incoming.data(), *__restrict incoming_count = data.incoming_count.data();
   const int* __restrict incoming_begin = data.incoming_begin.data();
   const double *__restrict px = p.position.x.data(), *__restrict py = p.position.y.data(),
@@ -255,8 +289,9 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
   };
 #pragma omp simd
   for (int i = 0; i < n; ++i) {
-    bool touching = before[pair_begin[i + 1]] > before[pair_begin[i]] || incoming_count[i] > 0 ||
-                    radius[i] - (pz[i] - wall.z) > 0;
+    const int contacts = before[own_begin[i + 1]] - before[own_begin[i]] + before[ghost_begin[i + 1]] -
+                         before[ghost_begin[i]] + incoming_count[i];
+    bool touching = contacts > 0 || radius[i] - (pz[i] - wall.z) > 0;
     if constexpr (LateralWall) touching = touching || px[i] * px[i] + py[i] * py[i] > clear2(i);
     flagged[i] = touching;
     ax[i] = 0.0 * inv_mass[i], ay[i] = 0.0 * inv_mass[i], az[i] = 0.0 * inv_mass[i];
@@ -284,10 +319,11 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
       else force -= load(data.contact_force, c);
       if constexpr (Rotation) moment += load(data.contact_moment, c);
     };
-    const int mid = before[pair_mid[i]];
-    for (int c = before[pair_begin[i]]; c < mid; ++c) add(c, true);
+    const int mid = before[ghost_mid[i]];
+    for (int c = before[ghost_begin[i]]; c < mid; ++c) add(c, true);
     for (int slot = incoming_begin[i]; slot < incoming_begin[i] + incoming_count[i]; ++slot) add(incoming[slot], false);
-    for (int c = mid; c < before[pair_begin[i + 1]]; ++c) add(c, true);
+    for (int c = before[own_begin[i]]; c < before[own_begin[i + 1]]; ++c) add(c, true);
+    for (int c = mid; c < before[ghost_begin[i + 1]]; ++c) add(c, true);
 
     const double radius_i = radius[i], inv_radius_i = k.inv_radius[i];
     auto spin = [&] {
@@ -327,14 +363,38 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
 
 }  // namespace detail
 
-// The accelerations of the particles a list covers.
-template <bool Gravity, bool Rotation, bool GrainFriction, bool WallFriction, bool LateralWall,
-          bool Periodic>
+// A step's accelerations of the particles a list covers, in three phases, for
+// the effect set E. The first two read only the block's own particles, so a
+// thread runs them while the ghosts' states are on their way.
+template <class E>
+void find_own_contacts(const Particles& p, const ForceParameters& k, ContactData& data) {
+  detail::find_contacts<E::periodic_sides>(p, k, data, 0, data.own_pairs());
+}
+
+template <class E>
+void compute_own_contacts(const Particles& p, ListView list, const ForceParameters& k, ContactData& data) {
+  detail::contact_forces<E::rotation, E::grain_friction, E::periodic_sides>(p, k, data, 0,
+                                                                            data.contacts_before[data.own_pairs()]);
+  detail::collect_incoming(data, list.count);
+}
+
+// With the ghosts' states in place.
+template <class E>
+void finish_accelerations(const Particles& p, ListView list, const ForceParameters& k, ContactData& data,
+                          WallMotion wall, Vec3Array& acceleration, Vec3Array& angular_acceleration) {
+  detail::find_contacts<E::periodic_sides>(p, k, data, data.own_pairs(), data.pairs());
+  detail::contact_forces<E::rotation, E::grain_friction, E::periodic_sides>(
+      p, k, data, data.contacts_before[data.own_pairs()], data.contacts_before[data.pairs()]);
+  detail::sum_pass<E::gravity, E::rotation, E::wall_friction, E::lateral_wall>(p, list, k, data, wall, acceleration,
+                                                                               angular_acceleration);
+}
+
+template <class E>
 void compute_accelerations(const Particles& p, ListView list, const ForceParameters& k, ContactData& data,
                            WallMotion wall, Vec3Array& acceleration, Vec3Array& angular_acceleration) {
-  detail::contact_pass<Rotation, GrainFriction, Periodic>(p, list, k, data);
-  detail::sum_pass<Gravity, Rotation, WallFriction, LateralWall>(p, list, k, data, wall, acceleration,
-                                                                 angular_acceleration);
+  find_own_contacts<E>(p, k, data);
+  compute_own_contacts<E>(p, list, k, data);
+  finish_accelerations<E>(p, list, k, data, wall, acceleration, angular_acceleration);
 }
 
 }  // namespace segsweep

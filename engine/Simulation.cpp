@@ -153,10 +153,9 @@ void Simulation::store_accelerations() {
   {
     ThreadDomain& d = domains_[omp_get_thread_num()];
     enter_domain(d, barrier);
-    compute_accelerations<E::gravity, E::rotation, E::grain_friction, E::wall_friction, E::lateral_wall,
-                          E::periodic_sides>(d.particles, d.list, d.force, d.contacts,
-                                             WallMotion::at<E::vibration>(scene_.vibration, time()),
-                                             d.acceleration, d.angular_acceleration);
+    compute_accelerations<E>(d.particles, d.list, d.force, d.contacts,
+                             WallMotion::at<E::vibration>(scene_.vibration, time()), d.acceleration,
+                             d.angular_acceleration);
     auto store = [&](const Vec3Array& from, Vec3Array& to) {
       std::copy(from.x.begin(), from.x.end(), to.x.begin());
       std::copy(from.y.begin(), from.y.end(), to.y.begin());
@@ -215,13 +214,15 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       const double* const angular[3] = {d.angular_acceleration.x.data(), d.angular_acceleration.y.data(),
                                         d.angular_acceleration.z.data()};
       const int own = d.own();
+      // The first step's ghosts came with the domain.
+      find_own_contacts<E>(d.particles, d.force, d.contacts);
+      compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
       for (std::int64_t step = first; step < last;) {
         const int parity = int(step & 1);
         d.claim(parity);
         const WallMotion wall = WallMotion::at<E::vibration>(scene_.vibration, double(step + 1) * scene_.time_step);
-        compute_accelerations<E::gravity, E::rotation, E::grain_friction, E::wall_friction, E::lateral_wall,
-                              E::periodic_sides>(d.particles, d.list, d.force, d.contacts, wall, d.acceleration,
-                                                 d.angular_acceleration);
+        finish_accelerations<E>(d.particles, d.list, d.force, d.contacts, wall, d.acceleration,
+                                d.angular_acceleration);
         if (step + 1 == last) {
           integrator.template correct<E::rotation, false>(q, 0, own, acceleration, angular);
           d.moved[parity] = {};
@@ -231,13 +232,19 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
           d.publish(parity);
         }
         ++step;
-        barrier.wait(t, threads);
+        // The next step's own contacts, found while the others publish; lost
+        // if the lists must be rebuilt.
+        barrier.arrive(t);
+        if (step < last) find_own_contacts<E>(d.particles, d.force, d.contacts);
+        barrier.pass(t, threads);
         const bool holding = lists_hold(threads, parity);
         if (!holding || step == last) {
 #pragma omp master
           reached = step, hold = holding;
           break;
         }
+        d.fetch(domains_, parity);
+        compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
         d.gather(domains_, parity);
       }
       d.leave(particles_);

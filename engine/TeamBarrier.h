@@ -22,13 +22,23 @@ class TeamBarrier {
 
   // Called by every thread of a team of `threads`, with its omp_get_thread_num().
   void wait(int thread, int threads) {
+    arrive(thread);
+    pass(thread, threads);
+  }
+  // wait() in two halves, for a thread with work to do between them that
+  // neither needs the others' arrival nor shows them anything new: arrive()
+  // signals, pass() returns once every thread has arrived.
+  void arrive(int thread) {
     Flags& mine = flags_[thread];
-    const std::int64_t passed = ++mine.passed;
+    mine.round[0].store(++mine.passed, std::memory_order_release);
+  }
+  void pass(int thread, int threads) {
+    Flags& mine = flags_[thread];
     for (int r = 0, distance = 1; distance < threads; ++r, distance *= 2) {
-      mine.round[r].store(passed, std::memory_order_release);
+      if (r > 0) mine.round[r].store(mine.passed, std::memory_order_release);
       const Flags& other = flags_[(thread - distance + threads) % threads];
       // More threads than free cores: give the core to the thread awaited.
-      for (int spin = 0; other.round[r].load(std::memory_order_acquire) < passed; ++spin)
+      for (int spin = 0; other.round[r].load(std::memory_order_acquire) < mine.passed; ++spin)
         if (spin > 4096) std::this_thread::yield();
     }
   }

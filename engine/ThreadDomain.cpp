@@ -74,6 +74,7 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
 
 void ThreadDomain::connect(const std::vector<ThreadDomain>& team, int threads) {
   ghost_owner_.resize(ghosts_.size()), ghost_slot_.resize(ghosts_.size());
+  read_.assign(threads, {0, 0});
   for (std::size_t g = 0; g < ghosts_.size(); ++g) {
     const int j = ghosts_[g];
     int owner = 0;
@@ -82,6 +83,10 @@ void ThreadDomain::connect(const std::vector<ThreadDomain>& team, int threads) {
     ghost_owner_[g] = owner;
     ghost_slot_[g] = int(std::lower_bound(published.begin(), published.end(), j - team[owner].begin_) -
                          published.begin());
+    // Ghosts ascend, and so do their slots in each owner's outbox.
+    auto& [first, last] = read_[owner];
+    if (first == last) first = ghost_slot_[g] * stride_;
+    last = (ghost_slot_[g] + 1) * stride_;
   }
 }
 
@@ -93,6 +98,13 @@ void ThreadDomain::publish(int parity) {
     out[3] = particles.velocity.x[i], out[4] = particles.velocity.y[i], out[5] = particles.velocity.z[i];
     if (spin) out[6] = particles.omega.x[i], out[7] = particles.omega.y[i], out[8] = particles.omega.z[i];
     out += stride_;
+  }
+}
+
+void ThreadDomain::fetch(const std::vector<ThreadDomain>& team, int parity) const {
+  for (std::size_t owner = 0; owner < read_.size(); ++owner) {
+    const double* box = team[owner].outbox_[parity].data();
+    for (int d = read_[owner].first; d < read_[owner].second; d += 8) __builtin_prefetch(box + d);
   }
 }
 

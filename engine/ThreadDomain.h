@@ -18,6 +18,7 @@
 #include <omp.h>
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "ForceLoop.h"
@@ -52,6 +53,9 @@ class ThreadDomain {
     const double* box = outbox_[parity].data();
     for (std::size_t d = 0; d < outbox_[parity].size(); d += 8) __builtin_prefetch(box + d, 1);
   }
+  // Asks for the ghosts' lines in outboxes `parity` as soon as they are
+  // published, so that gather() finds them here.
+  void fetch(const std::vector<ThreadDomain>& team, int parity) const;
   // Reads the ghosts' state from their owners' outboxes `parity`.
   void gather(const std::vector<ThreadDomain>& team, int parity);
   // Puts the block's state back into `p`.
@@ -75,6 +79,7 @@ class ThreadDomain {
   std::vector<int> ghosts_;               // global indices, ascending
   std::vector<int> exported_;             // local indices, ascending, of block particles other domains read
   std::vector<int> ghost_owner_, ghost_slot_;
+  std::vector<std::pair<int, int>> read_;  // per owner, the doubles of its outbox read here
   std::vector<double> outbox_[2];
 };
 
