@@ -219,7 +219,6 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
       for (std::int64_t step = first; step < last;) {
         const int parity = int(step & 1);
-        d.claim(parity);
         const WallMotion wall = WallMotion::at<E::vibration>(scene_.vibration, double(step + 1) * scene_.time_step);
         finish_accelerations<E>(d.particles, d.list, d.force, d.contacts, wall, d.acceleration,
                                 d.angular_acceleration);

@@ -1,7 +1,12 @@
 #include "ThreadDomain.h"
 
 #include <algorithm>
+#include <bit>
 #include <utility>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 namespace segsweep {
 
@@ -51,8 +56,17 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
       std::vector<double>& copy = *to[a].second;
       copy.resize(std::size_t(m) + ghosts_.size());
       std::copy(source.begin() + begin, source.begin() + end, copy.begin());
-      for (std::size_t g = 0; g < ghosts_.size(); ++g) copy[m + g] = source[ghosts_[g]];
     }
+    // Of a ghost, contacts read these alone; its derivatives stay unset.
+    auto take_ghosts = [&](const std::vector<double>& source, std::vector<double>& copy) {
+      for (std::size_t g = 0; g < ghosts_.size(); ++g) copy[m + g] = source[ghosts_[g]];
+    };
+    auto take_ghosts3 = [&](const Vec3Array& source, Vec3Array& copy) {
+      take_ghosts(source.x, copy.x), take_ghosts(source.y, copy.y), take_ghosts(source.z, copy.z);
+    };
+    take_ghosts(p.radius, particles.radius), take_ghosts(p.inv_mass, particles.inv_mass);
+    take_ghosts3(p.position, particles.position), take_ghosts3(p.velocity, particles.velocity);
+    if (p.rotating()) take_ghosts3(p.omega, particles.omega);
   }
 
   const std::size_t local_count = particles.size();
@@ -90,15 +104,34 @@ void ThreadDomain::connect(const std::vector<ThreadDomain>& team, int threads) {
   }
 }
 
+namespace {
+
+// Streaming stores: an outbox line goes out without first being fetched back
+// from the core that read it two steps ago, a core round trip per line.
+#if defined(__x86_64__)
+void stream(double* to, double value) {
+  _mm_stream_si64(reinterpret_cast<long long*>(to), std::bit_cast<long long>(value));
+}
+void stream_fence() { _mm_sfence(); }  // before the barrier's flag: streaming stores are not ordered
+#else
+void stream(double* to, double value) { *to = value; }
+void stream_fence() {}
+#endif
+
+}  // namespace
+
 void ThreadDomain::publish(int parity) {
   double* out = outbox_[parity].data();
   const bool spin = stride_ == 9;
+  auto put = [&](int slot, const Vec3Array& a, int i) {
+    stream(out + slot, a.x[i]), stream(out + slot + 1, a.y[i]), stream(out + slot + 2, a.z[i]);
+  };
   for (int i : exported_) {
-    out[0] = particles.position.x[i], out[1] = particles.position.y[i], out[2] = particles.position.z[i];
-    out[3] = particles.velocity.x[i], out[4] = particles.velocity.y[i], out[5] = particles.velocity.z[i];
-    if (spin) out[6] = particles.omega.x[i], out[7] = particles.omega.y[i], out[8] = particles.omega.z[i];
+    put(0, particles.position, i), put(3, particles.velocity, i);
+    if (spin) put(6, particles.omega, i);
     out += stride_;
   }
+  stream_fence();
 }
 
 void ThreadDomain::fetch(const std::vector<ThreadDomain>& team, int parity) const {

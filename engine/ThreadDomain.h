@@ -46,13 +46,6 @@ class ThreadDomain {
   // Writes the state of the particles that other domains read into outbox
   // `parity` (the step's parity).
   void publish(int parity);
-  // Asks for outbox `parity` in writable state before publish() needs it:
-  // its lines were last read by other cores, and fetching them one by one at
-  // publish time costs a core round trip each.
-  void claim(int parity) const {
-    const double* box = outbox_[parity].data();
-    for (std::size_t d = 0; d < outbox_[parity].size(); d += 8) __builtin_prefetch(box + d, 1);
-  }
   // Asks for the ghosts' lines in outboxes `parity` as soon as they are
   // published, so that gather() finds them here.
   void fetch(const std::vector<ThreadDomain>& team, int parity) const;
