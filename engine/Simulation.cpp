@@ -214,6 +214,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       const double* const angular[3] = {d.angular_acceleration.x.data(), d.angular_acceleration.y.data(),
                                         d.angular_acceleration.z.data()};
       const int own = d.own();
+      bool rebuild_follows = false;
       // The first step's ghosts came with the domain.
       find_own_contacts<E>(d.particles, d.force, d.contacts);
       compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
@@ -240,13 +241,14 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         if (!holding || step == last) {
 #pragma omp master
           reached = step, hold = holding;
+          rebuild_follows = step < last;
           break;
         }
         d.fetch(domains_, parity);
         compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
         d.gather(domains_, parity);
       }
-      d.leave(particles_);
+      d.leave(particles_, rebuild_follows);
     }
     step_ = reached;
   }

@@ -12,6 +12,10 @@ namespace segsweep {
 
 void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForceParameters& k, bool rotation, int begin,
                          int end) {
+  // Back from a rebuild with the same block: only the positions, which the
+  // rebuild may have wrapped, come back from `p`.
+  const bool kept = kept_ && begin == begin_ && end == end_;
+  kept_ = false;
   begin_ = begin, end_ = end;
   const int m = own();
   const int* offsets = lists.neighbor_offsets().data();
@@ -48,14 +52,17 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
     particles.grain_count = 0;  // unused: the block's grains and intruders are told apart by index in p
     particles.position_derivatives.resize(p.position_derivatives.size());
     particles.omega_derivatives.resize(p.omega_derivatives.size());
-    particles.omega.resize(p.rotating() ? 1 : 0);  // arrays() lists Ω only for a rotating set
+    // arrays() lists Ω only for a rotating set; resizing would zero a kept Ω.
+    if (particles.rotating() != p.rotating()) particles.omega.resize(p.rotating() ? 1 : 0);
     const auto from = p.arrays();
     const auto to = particles.arrays();
     for (std::size_t a = 0; a < from.size(); ++a) {
       const std::vector<double>& source = *from[a].second;
       std::vector<double>& copy = *to[a].second;
       copy.resize(std::size_t(m) + ghosts_.size());
-      std::copy(source.begin() + begin, source.begin() + end, copy.begin());
+      const bool position = from[a].second == &p.position.x || from[a].second == &p.position.y ||
+                            from[a].second == &p.position.z;
+      if (!kept || position) std::copy(source.begin() + begin, source.begin() + end, copy.begin());
     }
     // Of a ghost, contacts read these alone; its derivatives stay unset.
     auto take_ghosts = [&](const std::vector<double>& source, std::vector<double>& copy) {
@@ -153,15 +160,24 @@ void ThreadDomain::gather(const std::vector<ThreadDomain>& team, int parity) {
   }
 }
 
-void ThreadDomain::leave(Particles& p) {
+void ThreadDomain::leave(Particles& p, bool rebuild_follows) {
   if (whole_) {
     std::swap(particles, p);
     return;
   }
+  auto put = [&](const std::vector<double>& from, std::vector<double>& to) {
+    std::copy(from.begin(), from.begin() + own(), to.begin() + begin_);
+  };
+  if (rebuild_follows) {
+    for (auto [from, to] : {std::pair{&particles.position, &p.position}, std::pair{&particles.velocity, &p.velocity},
+                            std::pair{&particles.omega, &p.omega}})
+      if (to->size()) put(from->x, to->x), put(from->y, to->y), put(from->z, to->z);
+    kept_ = true;
+    return;
+  }
   const auto from = particles.arrays();
   const auto to = p.arrays();
-  for (std::size_t a = 0; a < from.size(); ++a)
-    std::copy(from[a].second->begin(), from[a].second->begin() + own(), to[a].second->begin() + begin_);
+  for (std::size_t a = 0; a < from.size(); ++a) put(*from[a].second, *to[a].second);
 }
 
 }  // namespace segsweep

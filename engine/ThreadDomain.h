@@ -51,8 +51,10 @@ class ThreadDomain {
   void fetch(const std::vector<ThreadDomain>& team, int parity) const;
   // Reads the ghosts' state from their owners' outboxes `parity`.
   void gather(const std::vector<ThreadDomain>& team, int parity);
-  // Puts the block's state back into `p`.
-  void leave(Particles& p);
+  // Puts the block's state back into `p`; before a rebuild, only what the
+  // rebuild and the other domains' ghosts read (positions, velocities, spins),
+  // the rest staying here for the next enter() of the same block.
+  void leave(Particles& p, bool rebuild_follows = false);
 
   int own() const { return end_ - begin_; }
 
@@ -67,6 +69,7 @@ class ThreadDomain {
  private:
   int begin_ = 0, end_ = 0, stride_ = 0;  // stride_: doubles per published particle
   bool whole_ = false;                    // took `p` itself
+  bool kept_ = false;                     // left for a rebuild, keeping the block's state
   std::vector<double> inv_radius_;
   std::vector<int> offsets_, neighbors_;  // the block's lists, in local indices
   std::vector<int> ghosts_;               // global indices, ascending
