@@ -256,21 +256,25 @@ void NeighborList::scan_intruders(const Particles& p, const Vec3Array& r, const 
 
 // In SIMD lanes: min and max are exact, so any grouping gives the same box
 // (up to the sign of a zero, which no diagonal sees).
-SEGSWEEP_HOT_LOOP Displacement displacement(const Vec3Array& r, const Vec3Array& reference, int begin, int end) {
+SEGSWEEP_HOT_LOOP Displacement displacement(const Vec3Array& r, const Vec3Array& reference, int begin, int end,
+                                            const std::array<double, 3>& centre) {
   const double *__restrict x = r.x.data(), *__restrict y = r.y.data(), *__restrict z = r.z.data();
   const double *__restrict x0 = reference.x.data(), *__restrict y0 = reference.y.data(),
                            *__restrict z0 = reference.z.data();
+  const double cx = centre[0], cy = centre[1], cz = centre[2];
   Displacement d;
-  double largest2 = 0, low_x = d.low[0], low_y = d.low[1], low_z = d.low[2];
+  double largest2 = 0, centred2 = 0, low_x = d.low[0], low_y = d.low[1], low_z = d.low[2];
   double high_x = d.high[0], high_y = d.high[1], high_z = d.high[2];
-#pragma omp simd reduction(max : largest2, high_x, high_y, high_z) reduction(min : low_x, low_y, low_z)
+#pragma omp simd reduction(max : largest2, centred2, high_x, high_y, high_z) reduction(min : low_x, low_y, low_z)
   for (int i = begin; i < end; ++i) {
     const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
     largest2 = std::max(largest2, dx * dx + dy * dy + dz * dz);
+    const double ex = dx - cx, ey = dy - cy, ez = dz - cz;
+    centred2 = std::max(centred2, ex * ex + ey * ey + ez * ez);
     low_x = std::min(low_x, dx), low_y = std::min(low_y, dy), low_z = std::min(low_z, dz);
     high_x = std::max(high_x, dx), high_y = std::max(high_y, dy), high_z = std::max(high_z, dz);
   }
-  d.largest2 = largest2;
+  d.largest2 = largest2, d.centred2 = centred2;
   d.low[0] = low_x, d.low[1] = low_y, d.low[2] = low_z;
   d.high[0] = high_x, d.high[1] = high_y, d.high[2] = high_z;
   return d;

@@ -11,6 +11,7 @@
 // owns it, on the skin or on when the lists were built.
 
 #include <algorithm>
+#include <array>
 #include <limits>
 #include <vector>
 
@@ -20,22 +21,34 @@
 namespace segsweep {
 
 // How far particles have moved since the lists were built, as far as the lists
-// care: the largest displacement, and the box that bounds every displacement
-// vector. Both combine exactly (max and min), so any split into blocks gives
-// the same result.
+// care: the largest displacement, the largest distance of a displacement from
+// a given centre, and the box that bounds every displacement vector. All
+// combine exactly (max and min), so any split into blocks gives the same
+// result.
 struct Displacement {
   static constexpr double inf = std::numeric_limits<double>::infinity();
   double largest2 = 0;
+  double centred2 = 0;  // about the centre the caller gave: for blocks to combine, the same
   double low[3] = {inf, inf, inf}, high[3] = {-inf, -inf, -inf};
 
   void include(const Displacement& other) {
     largest2 = std::max(largest2, other.largest2);
+    centred2 = std::max(centred2, other.centred2);
     for (int a = 0; a < 3; ++a) low[a] = std::min(low[a], other.low[a]), high[a] = std::max(high[a], other.high[a]);
+  }
+  // The middle of the box: the next step's centre, as near as one knows.
+  std::array<double, 3> middle() const {
+    std::array<double, 3> c{};
+    if (low[0] <= high[0])
+      for (int a = 0; a < 3; ++a) c[a] = 0.5 * (low[a] + high[a]);
+    return c;
   }
 };
 
-// How far particles begin..end of `r` have moved from `reference`.
-Displacement displacement(const Vec3Array& r, const Vec3Array& reference, int begin, int end);
+// How far particles begin..end of `r` have moved from `reference`, and from
+// `reference` moved by `centre`.
+Displacement displacement(const Vec3Array& r, const Vec3Array& reference, int begin, int end,
+                          const std::array<double, 3>& centre);
 
 class NeighborList {
  public:
@@ -46,13 +59,14 @@ class NeighborList {
   // reference positions of a checkpoint, which reproduces the list exactly).
   void build(const Particles& particles, const Vec3Array& at);
   // The lists hold while no two particles can have closed in by the skin since
-  // reference(): their relative displacement is at most twice the largest
-  // displacement, and at most the diagonal of the displacements' bounding box
-  // (so a bed moving as one body, as in flight, keeps its lists).
+  // reference(): their relative displacement d_i − d_j is at most twice the
+  // largest |d_i − c| for any c (c = 0, or c near the bed's common motion, so
+  // that a bed shaken or flying as one body keeps its lists), and at most the
+  // diagonal of the displacements' bounding box.
   bool holds(const Displacement& d) const {
     double diagonal2 = 0;
     for (int a = 0; a < 3; ++a) diagonal2 += (d.high[a] - d.low[a]) * (d.high[a] - d.low[a]);
-    return 4 * d.largest2 <= skin_ * skin_ || diagonal2 <= skin_ * skin_;
+    return 4 * std::min(d.largest2, d.centred2) <= skin_ * skin_ || diagonal2 <= skin_ * skin_;
   }
 
   std::size_t pair_count() const { return partners_.size(); }

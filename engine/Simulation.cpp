@@ -88,7 +88,8 @@ Simulation::Simulation(const Scene& scene, SimulationState state)
       effects_(Effects::of(scene, state.particles)),
       particles_(std::move(state.particles)),
       neighbors_(scene.skin, effects_.periodic_sides ? scene.container.side : 0.0),
-      step_(state.step) {
+      step_(state.step),
+      centre_(state.neighbor_centre) {
   check_sizes(particles_);
   const bool shaped =
       int(particles_.position_derivatives.size()) == position_derivative_count(scene_.integrator) &&
@@ -126,6 +127,7 @@ void Simulation::rebuild_neighbors() {
     wrap(particles_.position.y);
   }
   neighbors_.build(particles_, particles_.position);
+  centre_ = {};
 }
 
 // Each thread takes its domain; the team's first barrier lets every domain
@@ -139,10 +141,10 @@ void Simulation::enter_domain(ThreadDomain& domain, TeamBarrier& barrier) {
   domain.connect(domains_, threads);
 }
 
-bool Simulation::lists_hold(int threads, int parity) const {
+Displacement Simulation::moved(int threads, int parity) const {
   Displacement all;
   for (int t = 0; t < threads; ++t) all.include(domains_[t].moved[parity]);
-  return neighbors_.holds(all);
+  return all;
 }
 
 template <class E>
@@ -191,12 +193,15 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       int begin, end;
       thread_block(n, begin, end);
       integrator.template predict<E::rotation>(q, begin, end);
-      domains_[omp_get_thread_num()].moved[0] = displacement(particles_.position, neighbors_.reference(), begin, end);
+      domains_[omp_get_thread_num()].moved[0] =
+          displacement(particles_.position, neighbors_.reference(), begin, end, centre_);
 #pragma omp master
       used_threads = omp_get_num_threads();
     }
   }
-  bool hold = lists_hold(used_threads, 0);
+  const Displacement start = moved(used_threads, 0);
+  bool hold = neighbors_.holds(start);
+  centre_ = start.middle();
   const std::int64_t last = step_ + steps;
   while (step_ < last) {
     if (!hold) rebuild_neighbors();
@@ -215,6 +220,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
                                         d.angular_acceleration.z.data()};
       const int own = d.own();
       bool rebuild_follows = false;
+      std::array<double, 3> centre = centre_;  // every thread's the same
       // The first step's ghosts came with the domain.
       find_own_contacts<E>(d.particles, d.force, d.contacts);
       compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
@@ -228,7 +234,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
           d.moved[parity] = {};
         } else {
           integrator.template correct<E::rotation, true>(q, 0, own, acceleration, angular);
-          d.moved[parity] = displacement(d.particles.position, d.reference, 0, own);
+          d.moved[parity] = displacement(d.particles.position, d.reference, 0, own, centre);
           d.publish(parity);
         }
         ++step;
@@ -237,13 +243,15 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         barrier.arrive(t);
         if (step < last) find_own_contacts<E>(d.particles, d.force, d.contacts);
         barrier.pass(t, threads);
-        const bool holding = lists_hold(threads, parity);
-        if (!holding || step == last) {
+        const Displacement all = moved(threads, parity);
+        const bool holding = neighbors_.holds(all);
+        if (!holding || step == last) {  // the last step predicts nothing: the centre stays
 #pragma omp master
-          reached = step, hold = holding;
+          reached = step, hold = holding, centre_ = centre;
           rebuild_follows = step < last;
           break;
         }
+        centre = all.middle();
         d.fetch(domains_, parity);
         compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
         d.gather(domains_, parity);

@@ -3,6 +3,7 @@
 // the clock. advance() picks the compile-time instantiation of the step loop for
 // the scene's effects once, then runs the steps.
 
+#include <array>
 #include <cstdint>
 #include <optional>
 
@@ -22,6 +23,9 @@ struct SimulationState {
   Particles particles;
   std::int64_t step = 0;
   Vec3Array neighbor_reference;  // positions at the last neighbour-list build
+  // The centre the next step's displacements are measured about (see
+  // NeighborList::holds): it decides when the lists are rebuilt.
+  std::array<double, 3> neighbor_centre{};
 };
 
 class Simulation {
@@ -42,7 +46,7 @@ class Simulation {
   double time() const { return double(step_) * scene_.time_step; }
   WallMotion wall() const;
   const NeighborList& neighbors() const { return neighbors_; }
-  SimulationState state() const { return {particles_, step_, neighbors_.reference()}; }
+  SimulationState state() const { return {particles_, step_, neighbors_.reference(), centre_}; }
 
  private:
   template <class Integrator, class E>
@@ -50,7 +54,7 @@ class Simulation {
   template <class E>
   void store_accelerations();
   void enter_domain(ThreadDomain& domain, TeamBarrier& barrier);
-  bool lists_hold(int threads, int parity) const;
+  Displacement moved(int threads, int parity) const;  // every domain's, since the lists were built
   void rebuild_neighbors();
   void set_force_parameters();
 
@@ -61,6 +65,7 @@ class Simulation {
   ForceParameters force_parameters_;
   std::vector<ThreadDomain> domains_;  // one per thread of the last parallel region
   std::int64_t step_ = 0;
+  std::array<double, 3> centre_{};  // of the displacements, as SimulationState::neighbor_centre
 };
 
 }  // namespace segsweep

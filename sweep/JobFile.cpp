@@ -143,6 +143,8 @@ void write_checkpoint(const Node& root, const SimulationState& state) {
   group.write_attribute("omega_derivative_count", std::int64_t(p.omega_derivatives.size()));
   for (const auto& [name, values] : p.arrays()) group.write_array(name, *values, Extent::fixed);
   write_vec3(group, "neighbor_reference", state.neighbor_reference);
+  group.write_array("neighbor_centre", std::vector<double>(state.neighbor_centre.begin(), state.neighbor_centre.end()),
+                    Extent::fixed);
 }
 
 std::size_t derivative_count(const Node& group, const std::string& name) {
@@ -166,6 +168,13 @@ SimulationState read_checkpoint(const Node& root) {
   if (group.read_int_attribute("rotating") != 0) p.omega.resize(1);
   for (auto& [name, values] : p.arrays()) *values = group.read_array<double>(name);
   state.neighbor_reference = read_vec3(group, "neighbor_reference");
+  if (group.has("neighbor_centre")) {
+    const std::vector<double> centre = group.read_array<double>("neighbor_centre");
+    if (centre.size() != 3)
+      throw hdf5::Error(group.where().file, group.inside("neighbor_centre").object + " holds " +
+                                                std::to_string(centre.size()) + " values, expected 3");
+    std::copy(centre.begin(), centre.end(), state.neighbor_centre.begin());
+  }
   if (auto problem = inconsistency(p)) throw hdf5::Error(group.where().file, *problem);
   return state;
 }

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <string>
@@ -124,6 +125,27 @@ TEST_P(Determinism, ResumedRunEndsBitwiseEqual) {
   EXPECT_TRUE(whole.particles() == resumed.particles());
   EXPECT_GT(resumed.neighbors().builds(), 2);  // the second half rebuilt its lists
   EXPECT_GT(builds_before, 1);
+}
+
+// Killed and resumed every few steps, a run keeps its rebuild schedule (which
+// decides, in a periodic box, when positions are wrapped) and its bits.
+TEST_P(Determinism, ResumedEveryFewStepsKeepsTheRebuildSchedule) {
+  omp_set_num_threads(1);
+  const Scene scene = shaken_scene(GetParam());
+  const Particles& bed = landed_bed(GetParam());
+  Simulation whole(scene, bed);
+  whole.advance(steps);
+
+  SimulationState state = Simulation(scene, bed).state();
+  long rebuilds = 0;  // a restored simulation builds its lists once from the saved reference
+  while (state.step < steps) {
+    Simulation part(scene, state);
+    part.advance(std::min<std::int64_t>(7, steps - state.step));
+    rebuilds += part.neighbors().builds() - 1;
+    state = part.state();
+  }
+  EXPECT_EQ(rebuilds, whole.neighbors().builds() - 1);
+  EXPECT_EQ(first_difference(whole.particles(), state.particles), "");
 }
 
 INSTANTIATE_TEST_SUITE_P(Beds, Determinism,

@@ -296,6 +296,7 @@ inline ::testing::AssertionResult bitwise_equal(const JobRecord& got, const JobR
   for (auto c : {&Vec3Array::x, &Vec3Array::y, &Vec3Array::z})
     if (!same_bits(a.neighbor_reference.*c, b.neighbor_reference.*c))
       return ::testing::AssertionFailure() << "neighbor_reference differs";
+  if (a.neighbor_centre != b.neighbor_centre) return ::testing::AssertionFailure() << "neighbor_centre differs";
   if (got.series.size() != want.series.size())
     return ::testing::AssertionFailure() << "series of " << got.series.size() << " vs " << want.series.size()
                                          << " samples";

@@ -59,8 +59,10 @@ SimulationState gear_state(bool rotating) {
     p.omega_derivatives.resize(4);
     for (auto& d : p.omega_derivatives) fill_random(d, n, rng, 1e5);
   }
-  SimulationState state{p, 123456789012, {}};
+  SimulationState state{p, 123456789012, {}, {}};
   fill_random(state.neighbor_reference, n, rng, 1e-2);
+  std::uniform_real_distribution<double> centre(-1e-4, 1e-4);
+  for (double& c : state.neighbor_centre) c = centre(rng);
   return state;
 }
 
@@ -113,6 +115,7 @@ TEST_F(JobFileTest, RotatingGearStateRestoresBitwise) {
   EXPECT_TRUE(bitwise_equal(back.checkpoint->particles, record.checkpoint->particles));
   EXPECT_EQ(back.checkpoint->step, record.checkpoint->step);
   EXPECT_EQ(back.checkpoint->neighbor_reference, record.checkpoint->neighbor_reference);
+  EXPECT_EQ(back.checkpoint->neighbor_centre, record.checkpoint->neighbor_centre);
   EXPECT_EQ(back.checkpoint->particles.position_derivatives.size(), 3u);
   EXPECT_EQ(back.checkpoint->particles.omega_derivatives.size(), 4u);
 }
@@ -359,6 +362,7 @@ TEST_F(JobFileTest, StateFileRoundTrip) {
   EXPECT_EQ(back.particles, state.particles);
   EXPECT_EQ(back.step, state.step);
   EXPECT_EQ(back.neighbor_reference, state.neighbor_reference);
+  EXPECT_EQ(back.neighbor_centre, state.neighbor_centre);
   EXPECT_EQ(read_job_file(bed).parameters, (nlohmann::json{{"grains", 4}}));
 
   JobRecord stateless;
