@@ -36,9 +36,10 @@ inline void thread_block(int n, int& begin, int& end) {
 
 class ThreadDomain {
  public:
-  // Takes particles begin..end of `p` and, as ghosts, every other particle
-  // their lists name. The domain of a team of one takes `p` itself (leave()
-  // gives it back): one thread copies nothing.
+  // Takes particles begin..end of `p` (back from a rebuild with the same
+  // block, only their positions) and, as ghosts, every other particle their
+  // lists name. The domain of a team of one takes `p` itself (leave() gives
+  // it back): one thread copies nothing.
   void enter(Particles& p, const NeighborList& lists, const ForceParameters& k, bool rotation, int begin, int end);
   // Once the first `threads` domains of `team` have entered: where each ghost
   // is published.
