@@ -262,7 +262,8 @@ inline void collect_incoming(ContactData& data, int n) {
 // the accelerations of touching nothing and flags those that may touch a grain
 // or a wall (a grain clear of the cylinder by a relative 1e-9 cannot, so it
 // takes no square root); a second loop computes the flagged ones in full.
-template <bool Gravity, bool Rotation, bool WallFriction, bool LateralWall>
+// Ghosts: the domain has pairs with ghosts (a team of one has none).
+template <bool Gravity, bool Rotation, bool WallFriction, bool LateralWall, bool Ghosts>
 SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForceParameters& k,
                                 ContactData& data, WallMotion wall, Vec3Array& acceleration,
                                 Vec3Array& angular_acceleration) {
@@ -289,8 +290,8 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
   };
 #pragma omp simd
   for (int i = 0; i < n; ++i) {
-    const int contacts = before[own_begin[i + 1]] - before[own_begin[i]] + before[ghost_begin[i + 1]] -
-                         before[ghost_begin[i]] + incoming_count[i];
+    int contacts = before[own_begin[i + 1]] - before[own_begin[i]] + incoming_count[i];
+    if constexpr (Ghosts) contacts += before[ghost_begin[i + 1]] - before[ghost_begin[i]];
     bool touching = contacts > 0 || radius[i] - (pz[i] - wall.z) > 0;
     if constexpr (LateralWall) touching = touching || px[i] * px[i] + py[i] * py[i] > clear2(i);
     flagged[i] = touching;
@@ -319,11 +320,13 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
       else force -= load(data.contact_force, c);
       if constexpr (Rotation) moment += load(data.contact_moment, c);
     };
-    const int mid = before[ghost_mid[i]];
-    for (int c = before[ghost_begin[i]]; c < mid; ++c) add(c, true);
+    const int mid = Ghosts ? before[ghost_mid[i]] : 0;
+    if constexpr (Ghosts)
+      for (int c = before[ghost_begin[i]]; c < mid; ++c) add(c, true);
     for (int slot = incoming_begin[i]; slot < incoming_begin[i] + incoming_count[i]; ++slot) add(incoming[slot], false);
     for (int c = before[own_begin[i]]; c < before[own_begin[i + 1]]; ++c) add(c, true);
-    for (int c = mid; c < before[ghost_begin[i + 1]]; ++c) add(c, true);
+    if constexpr (Ghosts)
+      for (int c = mid; c < before[ghost_begin[i + 1]]; ++c) add(c, true);
 
     const double radius_i = radius[i], inv_radius_i = k.inv_radius[i];
     auto spin = [&] {
@@ -385,8 +388,12 @@ void finish_accelerations(const Particles& p, ListView list, const ForceParamete
   detail::find_contacts<E::periodic_sides>(p, k, data, data.own_pairs(), data.pairs());
   detail::contact_forces<E::rotation, E::grain_friction, E::periodic_sides>(
       p, k, data, data.contacts_before[data.own_pairs()], data.contacts_before[data.pairs()]);
-  detail::sum_pass<E::gravity, E::rotation, E::wall_friction, E::lateral_wall>(p, list, k, data, wall, acceleration,
-                                                                               angular_acceleration);
+  if (data.pairs() > data.own_pairs())
+    detail::sum_pass<E::gravity, E::rotation, E::wall_friction, E::lateral_wall, true>(p, list, k, data, wall,
+                                                                                     acceleration, angular_acceleration);
+  else
+    detail::sum_pass<E::gravity, E::rotation, E::wall_friction, E::lateral_wall, false>(p, list, k, data, wall,
+                                                                                      acceleration, angular_acceleration);
 }
 
 template <class E>
