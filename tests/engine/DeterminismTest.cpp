@@ -43,6 +43,13 @@ class Determinism : public ::testing::TestWithParam<Case> {
  protected:
   static constexpr std::int64_t steps = 2000;
   void TearDown() override { omp_set_num_threads(2); }
+  // The run never interrupted, from the landed bed, on one thread.
+  static Simulation uninterrupted(const Scene& scene, const Particles& bed) {
+    omp_set_num_threads(1);
+    Simulation whole(scene, bed);
+    whole.advance(steps);
+    return whole;
+  }
 };
 
 const Particles& landed_bed(const Case& c) {
@@ -107,11 +114,9 @@ TEST(FewGrains, SameBitsWhenThreadsOutnumberGrains) {
 // Run on one thread: the bits do not depend on the thread count (above), and a
 // second thread's barriers are expensive on a shared machine.
 TEST_P(Determinism, ResumedRunEndsBitwiseEqual) {
-  omp_set_num_threads(1);
   const Scene scene = shaken_scene(GetParam());
   const Particles& bed = landed_bed(GetParam());
-  Simulation whole(scene, bed);
-  whole.advance(steps);
+  const Simulation whole = uninterrupted(scene, bed);
 
   Simulation first(scene, bed);
   first.advance(steps / 2 + 37);  // an odd split, likely between two rebuilds
@@ -130,11 +135,9 @@ TEST_P(Determinism, ResumedRunEndsBitwiseEqual) {
 // Killed and resumed every few steps, a run keeps its rebuild schedule (which
 // decides, in a periodic box, when positions are wrapped) and its bits.
 TEST_P(Determinism, ResumedEveryFewStepsKeepsTheRebuildSchedule) {
-  omp_set_num_threads(1);
   const Scene scene = shaken_scene(GetParam());
   const Particles& bed = landed_bed(GetParam());
-  Simulation whole(scene, bed);
-  whole.advance(steps);
+  const Simulation whole = uninterrupted(scene, bed);
 
   SimulationState state = Simulation(scene, bed).state();
   long rebuilds = 0;  // a restored simulation builds its lists once from the saved reference
