@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cstdint>
+#include <type_traits>
 
 #include "PeriodicImage.h"
 #include "ContactLaw.h"
@@ -156,12 +157,6 @@ template <bool Friction, bool Rotation>
 inline Vec3 load(const Vec3Array& a, int i) { return Vec3(a.x[i], a.y[i], a.z[i]); }
 inline void store(Vec3Array& a, int i, const Vec3& v) { a.x[i] = v.x(), a.y[i] = v.y(), a.z[i] = v.z(); }
 
-// Finding contacts and computing their forces are two loops. The first, a
-// flat run over pairs h0..h1, compacts those in contact from contact c0 on;
-// the second, free of the unpredictable contact branch, computes their forces
-// in SIMD lanes (on plain components: the vectoriser sees through no Eigen
-// temporaries). The arithmetic is contact_force's, operation for operation.
-// The first loop is most of a step's force time.
 // The vector from particle j to particle i, the nearest image if periodic.
 template <bool Periodic>
 auto separation_in(const Particles& p, const ForceParameters& k) {
@@ -174,6 +169,12 @@ auto separation_in(const Particles& p, const ForceParameters& k) {
   };
 }
 
+// Finding contacts and computing their forces are two loops. find_contacts, a
+// flat run over pairs h0..h1, compacts those in contact after the contacts
+// before h0; contact_forces, free of the unpredictable contact branch,
+// computes contacts c0..c1 in SIMD lanes (on plain components: the vectoriser
+// sees through no Eigen temporaries), with contact_force's arithmetic,
+// operation for operation. The first loop is most of a step's force time.
 template <bool Periodic>
 SEGSWEEP_HOT_LOOP void find_contacts(const Particles& p, const ForceParameters& k, ContactData& data, int h0,
                                      int h1) {
@@ -388,12 +389,12 @@ void finish_accelerations(const Particles& p, ListView list, const ForceParamete
   detail::find_contacts<E::periodic_sides>(p, k, data, data.own_pairs(), data.pairs());
   detail::contact_forces<E::rotation, E::grain_friction, E::periodic_sides>(
       p, k, data, data.contacts_before[data.own_pairs()], data.contacts_before[data.pairs()]);
-  if (data.pairs() > data.own_pairs())
-    detail::sum_pass<E::gravity, E::rotation, E::wall_friction, E::lateral_wall, true>(p, list, k, data, wall,
-                                                                                     acceleration, angular_acceleration);
-  else
-    detail::sum_pass<E::gravity, E::rotation, E::wall_friction, E::lateral_wall, false>(p, list, k, data, wall,
-                                                                                      acceleration, angular_acceleration);
+  auto sum = [&](auto ghosts) {
+    detail::sum_pass<E::gravity, E::rotation, E::wall_friction, E::lateral_wall, decltype(ghosts)::value>(
+        p, list, k, data, wall, acceleration, angular_acceleration);
+  };
+  if (data.pairs() > data.own_pairs()) sum(std::true_type{});
+  else sum(std::false_type{});
 }
 
 template <class E>

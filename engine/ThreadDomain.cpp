@@ -10,6 +10,15 @@
 
 namespace segsweep {
 
+namespace {
+
+// What moves: what a rebuild and other domains' contacts read of a particle,
+// besides its constant radius and mass (Ω only in a rotating set).
+constexpr Vec3Array Particles::*moving[] = {&Particles::position, &Particles::velocity, &Particles::omega};
+constexpr std::vector<double> Vec3Array::*axes[] = {&Vec3Array::x, &Vec3Array::y, &Vec3Array::z};
+
+}  // namespace
+
 void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForceParameters& k, bool rotation, int begin,
                          int end) {
   // Back from a rebuild with the same block: only the positions, which the
@@ -54,26 +63,25 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
     particles.omega_derivatives.resize(p.omega_derivatives.size());
     // arrays() lists Ω only for a rotating set; resizing would zero a kept Ω.
     if (particles.rotating() != p.rotating()) particles.omega.resize(p.rotating() ? 1 : 0);
+    auto take_block = [&](const std::vector<double>& source, std::vector<double>& copy) {
+      std::copy(source.begin() + begin, source.begin() + end, copy.begin());
+    };
     const auto from = p.arrays();
     const auto to = particles.arrays();
     for (std::size_t a = 0; a < from.size(); ++a) {
-      const std::vector<double>& source = *from[a].second;
-      std::vector<double>& copy = *to[a].second;
-      copy.resize(std::size_t(m) + ghosts_.size());
-      const bool position = from[a].second == &p.position.x || from[a].second == &p.position.y ||
-                            from[a].second == &p.position.z;
-      if (!kept || position) std::copy(source.begin() + begin, source.begin() + end, copy.begin());
+      to[a].second->resize(std::size_t(m) + ghosts_.size());
+      if (!kept) take_block(*from[a].second, *to[a].second);
     }
+    if (kept)
+      for (auto axis : axes) take_block(p.position.*axis, particles.position.*axis);
     // Of a ghost, contacts read these alone; its derivatives stay unset.
     auto take_ghosts = [&](const std::vector<double>& source, std::vector<double>& copy) {
       for (std::size_t g = 0; g < ghosts_.size(); ++g) copy[m + g] = source[ghosts_[g]];
     };
-    auto take_ghosts3 = [&](const Vec3Array& source, Vec3Array& copy) {
-      take_ghosts(source.x, copy.x), take_ghosts(source.y, copy.y), take_ghosts(source.z, copy.z);
-    };
     take_ghosts(p.radius, particles.radius), take_ghosts(p.inv_mass, particles.inv_mass);
-    take_ghosts3(p.position, particles.position), take_ghosts3(p.velocity, particles.velocity);
-    if (p.rotating()) take_ghosts3(p.omega, particles.omega);
+    for (auto state : moving)
+      for (auto axis : axes)
+        if ((p.*state).size()) take_ghosts(p.*state.*axis, particles.*state.*axis);
   }
 
   const std::size_t local_count = particles.size();
@@ -169,9 +177,9 @@ void ThreadDomain::leave(Particles& p, bool rebuild_follows) {
     std::copy(from.begin(), from.begin() + own(), to.begin() + begin_);
   };
   if (rebuild_follows) {
-    for (auto [from, to] : {std::pair{&particles.position, &p.position}, std::pair{&particles.velocity, &p.velocity},
-                            std::pair{&particles.omega, &p.omega}})
-      if (to->size()) put(from->x, to->x), put(from->y, to->y), put(from->z, to->z);
+    for (auto state : moving)
+      for (auto axis : axes)
+        if ((p.*state).size()) put(particles.*state.*axis, p.*state.*axis);
     kept_ = true;
     return;
   }
