@@ -117,9 +117,6 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
   const int grains = int(p.grain_count);
   const int n = int(p.size());
   const int cells = int(cell_start_.size()) - 1;
-  static constexpr int forward[13][3] = {{1, 0, 0},   {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},  {-1, -1, 1},
-                                         {0, -1, 1},  {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},  {1, 0, 1},
-                                         {-1, 1, 1},  {0, 1, 1},  {1, 1, 1}};
   sorted_.resize(grains);
   sorted_radius_.resize(grains);
   for (int k = 0; k < grains; ++k) {
@@ -132,8 +129,10 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
     const int t = omp_get_thread_num(), threads = omp_get_num_threads();
 #pragma omp single
     block_partners_.resize(threads);
+    // found[0..used) holds the block's partners so far; found only grows, so
+    // that no build fills it with zeros first.
     std::vector<int>& found = block_partners_[t].partners;
-    found.clear();
+    std::size_t used = 0;
     auto first_cell = [&](int thread) {
       const int grain = int(std::int64_t(grains) * thread / threads);
       return int(std::lower_bound(cell_start_.begin(), cell_start_.end() - 1, grain) - cell_start_.begin());
@@ -141,28 +140,41 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
     const int cell_begin = first_cell(t), cell_end = t + 1 == threads ? cells : first_cell(t + 1);
     const double *x = sorted_.x.data(), *y = sorted_.y.data(), *z = sorted_.z.data();
     const double* radius = sorted_radius_.data();
-    for (int cell = cell_begin; cell < cell_end; ++cell) {
+    const int nx = grid.count[0], ny = grid.count[1], nz = grid.count[2];
+    int hx = cell_begin % nx, hy = cell_begin / nx % ny, hz = cell_begin / (nx * ny);
+    auto next_cell = [&] {
+      if (++hx < nx) return;
+      hx = 0;
+      if (++hy < ny) return;
+      hy = 0, ++hz;
+    };
+    for (int cell = cell_begin; cell < cell_end; ++cell, next_cell()) {
       if (cell_start_[cell] == cell_start_[cell + 1]) continue;
-      const int home[3] = {cell % grid.count[0], cell / grid.count[0] % grid.count[1],
-                           cell / (grid.count[0] * grid.count[1])};
-      // The shell's grains as runs of consecutive sorted grains: cells next
-      // to each other along x are stored next to each other, so the 13 cells
-      // make about five runs.
-      int run_from[13], run_to[13], runs = 0;
-      for (const auto& step : forward) {
-        int c[3];
-        bool inside = true;
-        for (int a = 0; a < 3; ++a) {
-          c[a] = home[a] + step[a];
-          if (grid.periodic(a)) c[a] = (c[a] + grid.count[a]) % grid.count[a];
-          else inside = inside && c[a] >= 0 && c[a] < grid.count[a];
-        }
-        if (!inside) continue;
-        const int c_flat = grid.flat(c[0], c[1], c[2]);
-        const int from = cell_start_[c_flat], to = cell_start_[c_flat + 1];
+      // The forward half shell as rows along x: cells next to each other
+      // along x are stored next to each other, so its 13 cells make five
+      // runs of consecutive sorted grains (one more where a periodic row
+      // wraps), and adjacent runs merge.
+      int run_from[10], run_to[10], runs = 0;
+      auto add_run = [&](int x0, int x1, int cy, int cz) {
+        const int from = cell_start_[grid.flat(x0, cy, cz)], to = cell_start_[grid.flat(x1, cy, cz) + 1];
         if (runs > 0 && run_to[runs - 1] == from) run_to[runs - 1] = to;
         else run_from[runs] = from, run_to[runs] = to, ++runs;
-      }
+      };
+      auto add_row = [&](int x0, int x1, int cy, int cz) {
+        if (cz >= nz) return;
+        if (grid.periodic(1)) cy = (cy + ny) % ny;
+        else if (cy < 0 || cy >= ny) return;
+        if (grid.periodic(0)) {
+          if (x0 < 0) add_run(x0 + nx, nx - 1, cy, cz), x0 = 0;
+          if (x1 >= nx) add_run(0, x1 - nx, cy, cz), x1 = nx - 1;
+        } else {
+          x0 = std::max(x0, 0), x1 = std::min(x1, nx - 1);
+        }
+        if (x0 <= x1) add_run(x0, x1, cy, cz);
+      };
+      add_row(hx + 1, hx + 1, hy, hz);
+      add_row(hx - 1, hx + 1, hy + 1, hz);
+      for (int dy = -1; dy <= 1; ++dy) add_row(hx - 1, hx + 1, hy + dy, hz + 1);
       const int own_end = cell_start_[cell + 1];
       const bool merged = runs > 0 && run_from[0] == own_end;  // own cell and its +x neighbour
       const int tail_end = merged ? run_to[0] : own_end;
@@ -170,11 +182,12 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
       for (int r = merged; r < runs; ++r) candidates += run_to[r] - run_from[r];
       for (int k = cell_start_[cell]; k < own_end; ++k) {
         const int i = cell_items_[k];
+        const int* intruders = grain_intruders_.data() + grain_intruder_offsets_[i];
+        const int intruder_count = grain_intruder_offsets_[i + 1] - grain_intruder_offsets_[i];
         // Room for every candidate, so that the distance test stores without
         // a branch (whose outcome no predictor could guess).
-        const std::size_t first = found.size();
-        found.resize(first + candidates);
-        int* out = found.data() + first;
+        if (found.size() < used + candidates + intruder_count) found.resize(2 * (used + candidates + intruder_count));
+        int* out = found.data() + used;
         int count = 0;
         auto scan = [&](int from, int to) {
           for (int m = from; m < to; ++m) {
@@ -188,11 +201,10 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
         };
         scan(k + 1, tail_end);  // own cell: higher indices only
         for (int r = merged; r < runs; ++r) scan(run_from[r], run_to[r]);
-        found.resize(first + count);
-        found.insert(found.end(), grain_intruders_.begin() + grain_intruder_offsets_[i],
-                     grain_intruders_.begin() + grain_intruder_offsets_[i + 1]);
-        std::sort(found.begin() + long(first), found.end());
-        offsets_[i + 1] = int(found.size() - first);
+        count = int(std::copy(intruders, intruders + intruder_count, out + count) - out);
+        if (count > 1) std::sort(out, out + count);
+        used += count;
+        offsets_[i + 1] = count;
       }
     }
 #pragma omp barrier

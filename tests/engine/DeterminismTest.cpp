@@ -8,8 +8,12 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 #include <string>
 
+#include "NeighborList.h"
+#include "PeriodicImage.h"
+#include "Random.h"
 #include "Settling.h"
 #include "Simulation.h"
 #include "TestSupport.h"
@@ -176,6 +180,55 @@ TEST_F(NeighborLists, TrajectoryDoesNotDependOnTheSkin) {
   a.advance(2000), b.advance(2000);
   EXPECT_EQ(first_difference(a.particles(), b.particles()), "");
   EXPECT_GT(a.neighbors().builds(), b.neighbors().builds() + 2);  // the schedules did differ
+}
+
+// Every pair closer than R_i + R_j + skin is listed once, across periodic
+// sides too, and each particle's neighbours come in ascending index: the
+// force loop can miss no contact, and sums in a fixed order. Brute force on
+// grains scattered through boxes three and five cells across (where the
+// rows of cells a grain scans wrap), with an intruder reaching across the box.
+TEST_F(NeighborLists, ListEveryPairWithinReachOnceInAscendingOrder) {
+  const double skin = 2.5e-4, radius_max = 1e-3;
+  for (const double cells_across : {3.0, 5.0}) {
+    for (const bool periodic : {true, false}) {
+      SCOPED_TRACE(std::to_string(cells_across) + " cells across, periodic " + std::to_string(periodic));
+      const double side = cells_across * (2 * radius_max + skin);
+      Random random(17);
+      Particles p;
+      for (int k = 0; k < int(45 * cells_across * cells_across); ++k)  // the same density in each box
+        p.add(random.uniform(0.5e-3, radius_max), 2500, random.uniform(-side / 2, side / 2),
+              random.uniform(-side / 2, side / 2), random.uniform(0, 0.027));
+      p.grain_count = p.size();
+      p.add(2.5e-3, 2500, 0, 0, side);
+      NeighborList list(skin, periodic ? side : 0.0);
+      list.build(p, p.position);
+
+      const int n = int(p.size());
+      std::vector<std::vector<int>> expected(n);
+      for (int i = 0; i < n; ++i)
+        for (int j = i + 1; j < n; ++j) {
+          double dx = p.position.x[i] - p.position.x[j], dy = p.position.y[i] - p.position.y[j];
+          if (periodic) dx = minimum_image(dx, side), dy = minimum_image(dy, side);
+          const double dz = p.position.z[i] - p.position.z[j], reach = p.radius[i] + p.radius[j] + skin;
+          if (dx * dx + dy * dy + dz * dz < reach * reach) expected[i].push_back(j), expected[j].push_back(i);
+        }
+      for (auto& neighbours : expected) std::sort(neighbours.begin(), neighbours.end());
+
+      std::set<std::pair<int, int>> listed;
+      for (int i = 0; i < n; ++i)
+        for (int e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e)
+          EXPECT_TRUE(listed.insert(std::minmax(i, list.partners()[e])).second) << i << " " << list.partners()[e];
+      std::size_t expected_pairs = 0;
+      for (int i = 0; i < n; ++i) {
+        const std::vector<int> full(list.neighbors().begin() + list.neighbor_offsets()[i],
+                                    list.neighbors().begin() + list.neighbor_offsets()[i + 1]);
+        EXPECT_EQ(full, expected[i]) << "particle " << i;
+        expected_pairs += expected[i].size();
+      }
+      EXPECT_EQ(2 * listed.size(), expected_pairs);
+      EXPECT_GT(expected_pairs, std::size_t(4 * n));  // a dense enough scatter to test anything
+    }
+  }
 }
 
 // A cube of grains in free flight, 2.5 mm apart, crossing 40 skins: moving as
