@@ -292,28 +292,35 @@ SEGSWEEP_HOT_LOOP Displacement displacement(const Vec3Array& r, const Vec3Array&
   return d;
 }
 
-// Each particle's neighbours in ascending index: the partners it owns and
-// the owners it is partner of, two ascending runs (pairs are stored by
-// ascending owner), merged.
+// Each particle's neighbours in ascending index, by two counting sorts over
+// every pair seen from both sides: by column, then by row (columns come in
+// order, so each row receives its neighbours ascending). Flat loops over
+// pairs, none per particle: a particle has one or two neighbours in a shaken
+// bed, and a loop of one or two turns costs a mispredicted exit.
 void NeighborList::index_neighbors(int n) {
-  std::vector<int> owner_offsets(n + 1, 0);
-  for (int j : partners_) ++owner_offsets[j + 1];
-  std::partial_sum(owner_offsets.begin(), owner_offsets.end(), owner_offsets.begin());
-  std::vector<int> owners(partners_.size());
-  {
-    std::vector<int> fill(owner_offsets.begin(), owner_offsets.end() - 1);
-    for (int i = 0; i < n; ++i)
-      for (int e = offsets_[i]; e < offsets_[i + 1]; ++e) owners[fill[partners_[e]]++] = i;
+  const int pairs = int(partners_.size());
+  // The owner of each half-list entry: how many rows after the first have
+  // begun by it.
+  entry_owner_.assign(pairs + 1, 0);
+  for (int i = 1; i < n; ++i) ++entry_owner_[offsets_[i]];
+  std::partial_sum(entry_owner_.begin(), entry_owner_.end(), entry_owner_.begin());
+
+  neighbor_offsets_.assign(n + 1, 0);
+  for (int e = 0; e < pairs; ++e) ++neighbor_offsets_[entry_owner_[e] + 1], ++neighbor_offsets_[partners_[e] + 1];
+  std::partial_sum(neighbor_offsets_.begin(), neighbor_offsets_.end(), neighbor_offsets_.begin());
+  // Rows and columns are symmetric: column c holds as many entries as row c.
+  by_column_row_.resize(2 * pairs), by_column_.resize(2 * pairs);
+  fill_.assign(neighbor_offsets_.begin(), neighbor_offsets_.end() - 1);
+  for (int e = 0; e < pairs; ++e) {
+    const int i = entry_owner_[e], j = partners_[e];
+    int k = fill_[j]++;
+    by_column_row_[k] = i, by_column_[k] = j;
+    k = fill_[i]++;
+    by_column_row_[k] = j, by_column_[k] = i;
   }
-  neighbor_offsets_.resize(n + 1);
-  neighbors_.resize(2 * partners_.size());
-  neighbor_offsets_[0] = 0;
-  for (int i = 0; i < n; ++i) {
-    const auto end = std::merge(partners_.begin() + offsets_[i], partners_.begin() + offsets_[i + 1],
-                                owners.begin() + owner_offsets[i], owners.begin() + owner_offsets[i + 1],
-                                neighbors_.begin() + neighbor_offsets_[i]);
-    neighbor_offsets_[i + 1] = int(end - neighbors_.begin());
-  }
+  neighbors_.resize(2 * pairs);
+  fill_.assign(neighbor_offsets_.begin(), neighbor_offsets_.end() - 1);
+  for (int k = 0; k < 2 * pairs; ++k) neighbors_[fill_[by_column_row_[k]]++] = by_column_[k];
 }
 
 }  // namespace segsweep
