@@ -15,16 +15,16 @@ namespace segsweep {
 struct NeighborList::Grid {
   std::array<double, 3> origin{};
   std::array<int, 3> count{};
-  double cell = 0;
+  double cell = 0, inv_cell = 0;
   double side = 0;  // periodic side in x and y, or 0
   double grain_radius_max = 0;
 
   bool periodic(int axis) const { return side > 0 && axis < 2; }
   // Clamping keeps far-flung particles in the border cells: the map stays
   // monotone and non-expanding, so neighbours stay within one cell index.
+  // Clamped first, the coordinate converts exactly: truncation is the floor.
   int index(int axis, double coordinate) const {
-    const int k = int(std::floor((coordinate - origin[axis]) / cell));
-    return std::clamp(k, 0, count[axis] - 1);
+    return int(std::clamp((coordinate - origin[axis]) * inv_cell, 0.0, double(count[axis] - 1)));
   }
   int flat(int ix, int iy, int iz) const { return (iz * count[1] + iy) * count[0] + ix; }
   double minimum_image(int axis, double d) const {
@@ -65,6 +65,7 @@ void NeighborList::build(const Particles& p, const Vec3Array& r) {
                                   std::to_string(3 * grid.cell) + " m)");
     grid.cell = side_ / across;
   }
+  grid.inv_cell = 1 / grid.cell;
   const std::array<const std::vector<double>*, 3> axes{&r.x, &r.y, &r.z};
   long cells_so_far = 1;
   for (int a = 0; a < 3; ++a) {
@@ -72,10 +73,12 @@ void NeighborList::build(const Particles& p, const Vec3Array& r) {
       grid.count[a] = int(std::lround(side_ / grid.cell));
       grid.origin[a] = -0.5 * side_;
     } else {
-      const auto last = grains ? axes[a]->begin() + grains : axes[a]->end();
-      const auto [lo, hi] = std::minmax_element(axes[a]->begin(), last);
-      grid.origin[a] = n ? *lo : 0;
-      const double extent = n ? *hi - *lo : 0;
+      // Without minmax_element's branch a grain, which no predictor guesses.
+      const double* x = axes[a]->data();
+      double lo = n ? x[0] : 0, hi = lo;
+      for (int i = 0, end = grains ? grains : n; i < end; ++i) lo = std::min(lo, x[i]), hi = std::max(hi, x[i]);
+      grid.origin[a] = lo;
+      const double extent = hi - lo;
       // Bound the grid's memory when a few grains fly far from the bed.
       const long budget = std::max<long>(1, (16L * n + 1000) / cells_so_far);
       grid.count[a] = int(std::min<long>({long(extent / grid.cell) + 1, 1024L, budget}));
@@ -93,10 +96,8 @@ void NeighborList::build(const Particles& p, const Vec3Array& r) {
   }
   std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
   cell_items_.resize(grains);
-  {
-    std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
-    for (int i = 0; i < grains; ++i) cell_items_[fill[cell_of_[i]]++] = i;
-  }
+  fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
+  for (int i = 0; i < grains; ++i) cell_items_[fill_[cell_of_[i]]++] = i;
 
   scan_intruders(p, r, grid);
   scan_grains(p, r, grid);
