@@ -22,9 +22,11 @@ struct NeighborList::Grid {
   bool periodic(int axis) const { return side > 0 && axis < 2; }
   // Clamping keeps far-flung particles in the border cells: the map stays
   // monotone and non-expanding, so neighbours stay within one cell index.
-  // Clamped first, the coordinate converts exactly: truncation is the floor.
+  // Clamped first, the coordinate converts exactly (truncation is the
+  // floor); in this order of min and max a NaN lands in cell 0, so that a
+  // blown-up state reaches the health check instead of an index out of range.
   int index(int axis, double coordinate) const {
-    return int(std::clamp((coordinate - origin[axis]) * inv_cell, 0.0, double(count[axis] - 1)));
+    return int(std::max(0.0, std::min((coordinate - origin[axis]) * inv_cell, double(count[axis] - 1))));
   }
   int flat(int ix, int iy, int iz) const { return (iz * count[1] + iy) * count[0] + ix; }
   double minimum_image(int axis, double d) const {
