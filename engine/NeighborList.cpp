@@ -312,18 +312,18 @@ void NeighborList::index_neighbors(int n) {
   for (int e = 0; e < pairs; ++e) ++neighbor_offsets_[entry_owner_[e] + 1], ++neighbor_offsets_[partners_[e] + 1];
   std::partial_sum(neighbor_offsets_.begin(), neighbor_offsets_.end(), neighbor_offsets_.begin());
   // Rows and columns are symmetric: column c holds as many entries as row c.
-  by_column_row_.resize(2 * pairs), by_column_.resize(2 * pairs);
+  by_column_row_.resize(2 * pairs), by_column_col_.resize(2 * pairs);
   fill_.assign(neighbor_offsets_.begin(), neighbor_offsets_.end() - 1);
   for (int e = 0; e < pairs; ++e) {
     const int i = entry_owner_[e], j = partners_[e];
     int k = fill_[j]++;
-    by_column_row_[k] = i, by_column_[k] = j;
+    by_column_row_[k] = i, by_column_col_[k] = j;
     k = fill_[i]++;
-    by_column_row_[k] = j, by_column_[k] = i;
+    by_column_row_[k] = j, by_column_col_[k] = i;
   }
   neighbors_.resize(2 * pairs);
   fill_.assign(neighbor_offsets_.begin(), neighbor_offsets_.end() - 1);
-  for (int k = 0; k < 2 * pairs; ++k) neighbors_[fill_[by_column_row_[k]]++] = by_column_[k];
+  for (int k = 0; k < 2 * pairs; ++k) neighbors_[fill_[by_column_row_[k]]++] = by_column_col_[k];
 }
 
 }  // namespace segsweep

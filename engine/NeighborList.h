@@ -87,7 +87,7 @@ class NeighborList {
 
   double skin_, side_;
   std::vector<int> offsets_, partners_, neighbor_offsets_, neighbors_;
-  std::vector<int> entry_owner_, by_column_row_, by_column_, fill_;  // scratch of the build
+  std::vector<int> entry_owner_, by_column_row_, by_column_col_, fill_;  // scratch of the build
   std::vector<int> cell_start_, cell_items_, cell_of_;
   Vec3Array sorted_;  // grain coordinates and radii in cell order
   std::vector<double> sorted_radius_;
