@@ -22,9 +22,9 @@ struct NeighborList::Grid {
   bool periodic(int axis) const { return side > 0 && axis < 2; }
   // Clamping keeps far-flung particles in the border cells: the map stays
   // monotone and non-expanding, so neighbours stay within one cell index.
-  // Clamped first, the coordinate converts exactly (truncation is the
-  // floor); in this order of min and max a NaN lands in cell 0, so that a
-  // blown-up state reaches the health check instead of an index out of range.
+  // Clamped before conversion, truncation is the floor; min before max sends
+  // a NaN to cell 0, so that a blown-up state reaches the health check
+  // instead of an index out of range.
   int index(int axis, double coordinate) const {
     return int(std::max(0.0, std::min((coordinate - origin[axis]) * inv_cell, double(count[axis] - 1))));
   }
@@ -47,6 +47,35 @@ struct NeighborList::Grid {
       for (int c = index(axis, centre - reach); c <= index(axis, centre + reach); ++c) cells.push_back(c);
     }
     return cells;
+  }
+  // The grains of the forward half shell of cell (hx, hy, hz), as runs
+  // [from, to) of grains in cell order: cells next to each other along x are
+  // stored next to each other, so its 13 cells make five runs (one more
+  // where a periodic row wraps), and adjacent runs merge. Returns the count.
+  int forward_runs(const std::vector<int>& cell_start, int hx, int hy, int hz, int (&from)[10], int (&to)[10]) const {
+    const int nx = count[0], ny = count[1], nz = count[2];
+    int runs = 0;
+    auto add_run = [&](int x0, int x1, int cy, int cz) {
+      const int first = cell_start[flat(x0, cy, cz)], last = cell_start[flat(x1, cy, cz) + 1];
+      if (runs > 0 && to[runs - 1] == first) to[runs - 1] = last;
+      else from[runs] = first, to[runs] = last, ++runs;
+    };
+    auto add_row = [&](int x0, int x1, int cy, int cz) {
+      if (cz >= nz) return;
+      if (periodic(1)) cy = (cy + ny) % ny;
+      else if (cy < 0 || cy >= ny) return;
+      if (periodic(0)) {
+        if (x0 < 0) add_run(x0 + nx, nx - 1, cy, cz), x0 = 0;
+        if (x1 >= nx) add_run(0, x1 - nx, cy, cz), x1 = nx - 1;
+      } else {
+        x0 = std::max(x0, 0), x1 = std::min(x1, nx - 1);
+      }
+      if (x0 <= x1) add_run(x0, x1, cy, cz);
+    };
+    add_row(hx + 1, hx + 1, hy, hz);
+    add_row(hx - 1, hx + 1, hy + 1, hz);
+    for (int dy = -1; dy <= 1; ++dy) add_row(hx - 1, hx + 1, hy + dy, hz + 1);
+    return runs;
   }
 };
 
@@ -143,7 +172,7 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
     const int cell_begin = first_cell(t), cell_end = t + 1 == threads ? cells : first_cell(t + 1);
     const double *x = sorted_.x.data(), *y = sorted_.y.data(), *z = sorted_.z.data();
     const double* radius = sorted_radius_.data();
-    const int nx = grid.count[0], ny = grid.count[1], nz = grid.count[2];
+    const int nx = grid.count[0], ny = grid.count[1];
     int hx = cell_begin % nx, hy = cell_begin / nx % ny, hz = cell_begin / (nx * ny);
     auto next_cell = [&] {
       if (++hx < nx) return;
@@ -153,31 +182,8 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
     };
     for (int cell = cell_begin; cell < cell_end; ++cell, next_cell()) {
       if (cell_start_[cell] == cell_start_[cell + 1]) continue;
-      // The forward half shell as rows along x: cells next to each other
-      // along x are stored next to each other, so its 13 cells make five
-      // runs of consecutive sorted grains (one more where a periodic row
-      // wraps), and adjacent runs merge.
-      int run_from[10], run_to[10], runs = 0;
-      auto add_run = [&](int x0, int x1, int cy, int cz) {
-        const int from = cell_start_[grid.flat(x0, cy, cz)], to = cell_start_[grid.flat(x1, cy, cz) + 1];
-        if (runs > 0 && run_to[runs - 1] == from) run_to[runs - 1] = to;
-        else run_from[runs] = from, run_to[runs] = to, ++runs;
-      };
-      auto add_row = [&](int x0, int x1, int cy, int cz) {
-        if (cz >= nz) return;
-        if (grid.periodic(1)) cy = (cy + ny) % ny;
-        else if (cy < 0 || cy >= ny) return;
-        if (grid.periodic(0)) {
-          if (x0 < 0) add_run(x0 + nx, nx - 1, cy, cz), x0 = 0;
-          if (x1 >= nx) add_run(0, x1 - nx, cy, cz), x1 = nx - 1;
-        } else {
-          x0 = std::max(x0, 0), x1 = std::min(x1, nx - 1);
-        }
-        if (x0 <= x1) add_run(x0, x1, cy, cz);
-      };
-      add_row(hx + 1, hx + 1, hy, hz);
-      add_row(hx - 1, hx + 1, hy + 1, hz);
-      for (int dy = -1; dy <= 1; ++dy) add_row(hx - 1, hx + 1, hy + dy, hz + 1);
+      int run_from[10], run_to[10];
+      const int runs = grid.forward_runs(cell_start_, hx, hy, hz, run_from, run_to);
       const int own_end = cell_start_[cell + 1];
       const bool merged = runs > 0 && run_from[0] == own_end;  // own cell and its +x neighbour
       const int tail_end = merged ? run_to[0] : own_end;
@@ -312,6 +318,8 @@ void NeighborList::index_neighbors(int n) {
   for (int e = 0; e < pairs; ++e) ++neighbor_offsets_[entry_owner_[e] + 1], ++neighbor_offsets_[partners_[e] + 1];
   std::partial_sum(neighbor_offsets_.begin(), neighbor_offsets_.end(), neighbor_offsets_.begin());
   // Rows and columns are symmetric: column c holds as many entries as row c.
+  // Each entry keeps its column, which its position would give only by a loop
+  // per column.
   by_column_row_.resize(2 * pairs), by_column_col_.resize(2 * pairs);
   fill_.assign(neighbor_offsets_.begin(), neighbor_offsets_.end() - 1);
   for (int e = 0; e < pairs; ++e) {
