@@ -260,9 +260,10 @@ inline void collect_incoming(ContactData& data, int n) {
 // Sums each particle's contacts in list order, adds its wall contacts and
 // gravity, and stores its accelerations. Most grains of a shaken bed touch
 // nothing at a given step: a first loop, in SIMD lanes, gives every particle
-// the accelerations of touching nothing and flags those that may touch a grain
-// or a wall (a grain clear of the cylinder by a relative 1e-9 cannot, so it
-// takes no square root); a second loop computes the flagged ones in full.
+// the accelerations of touching nothing and flags those that may touch a wall
+// (a grain clear of the cylinder by a relative 1e-9 cannot, so it takes no
+// square root); the step's contacts flag their bodies; a last loop computes
+// the flagged ones in full.
 // Ghosts: the domain has pairs with ghosts (a team of one has none).
 template <bool Gravity, bool Rotation, bool WallFriction, bool LateralWall, bool Ghosts>
 SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForceParameters& k,
@@ -291,9 +292,7 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
   };
 #pragma omp simd
   for (int i = 0; i < n; ++i) {
-    int contacts = before[own_begin[i + 1]] - before[own_begin[i]] + incoming_count[i];
-    if constexpr (Ghosts) contacts += before[ghost_begin[i + 1]] - before[ghost_begin[i]];
-    bool touching = contacts > 0 || radius[i] - (pz[i] - wall.z) > 0;
+    bool touching = radius[i] - (pz[i] - wall.z) > 0;
     if constexpr (LateralWall) touching = touching || px[i] * px[i] + py[i] * py[i] > clear2(i);
     flagged[i] = touching;
     ax[i] = 0.0 * inv_mass[i], ay[i] = 0.0 * inv_mass[i], az[i] = 0.0 * inv_mass[i];
@@ -303,6 +302,12 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
       bx[i] = scale * 0.0, by[i] = scale * 0.0, bz[i] = scale * 0.0;
     }
   }
+  // A few dozen contacts a step flag their bodies, where counting each
+  // particle's contacts would take a gather per particle.
+  const int *__restrict particle = data.pair_particle.data(), *__restrict partner = data.pair_partner.data();
+  const int* __restrict contact_pair = data.contact_pair.data();
+  for (int c = 0; c < before[data.pairs()]; ++c) flagged[particle[contact_pair[c]]] = true;
+  for (int c = 0; c < before[data.own_pairs()]; ++c) flagged[partner[contact_pair[c]]] = true;
   int* const busy = flagged;  // compacted in place: busy[b] is written after flagged[b] is read
   int count = 0;
   for (int i = 0; i < n; ++i) {
