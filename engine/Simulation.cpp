@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -135,7 +136,7 @@ void Simulation::rebuild_neighbors() {
 void Simulation::enter_domain(ThreadDomain& domain, TeamBarrier& barrier) {
   const int t = omp_get_thread_num(), threads = omp_get_num_threads();
   int begin, end;
-  thread_block(int(particles_.size()), begin, end);
+  balance_.block(int(particles_.size()), t, threads, begin, end);
   domain.enter(particles_, neighbors_, force_parameters_, effects_.rotation, begin, end);
   barrier.wait(t, threads);
   domain.connect(domains_, threads);
@@ -191,7 +192,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
 #pragma omp parallel
     {
       int begin, end;
-      thread_block(n, begin, end);
+      balance_.block(n, omp_get_thread_num(), omp_get_num_threads(), begin, end);
       integrator.template predict<E::rotation>(q, begin, end);
       domains_[omp_get_thread_num()].moved[0] =
           displacement(particles_.position, neighbors_.reference(), begin, end, centre_);
@@ -208,6 +209,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
     const std::int64_t first = step_;
     std::int64_t reached = first;
     TeamBarrier barrier(omp_get_max_threads());
+    balance_.open(omp_get_max_threads());
 #pragma omp parallel
     {
       const int t = omp_get_thread_num(), threads = omp_get_num_threads();
@@ -224,6 +226,12 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       // The first step's ghosts came with the domain.
       find_own_contacts<E>(d.particles, d.force, d.contacts);
       compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
+      // One step in eight is timed, from the end of a wait at the barrier to
+      // the start of the next: a clock read costs about 1 % of a step.
+      using Clock = std::chrono::steady_clock;
+      Clock::time_point resumed{};
+      Clock::duration busy{};
+      bool timed = false;
       for (std::int64_t step = first; step < last;) {
         const int parity = int(step & 1);
         const WallMotion wall = WallMotion::at<E::vibration>(scene_.vibration, double(step + 1) * scene_.time_step);
@@ -242,7 +250,10 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         // if the lists must be rebuilt.
         barrier.arrive(t);
         if (step < last) find_own_contacts<E>(d.particles, d.force, d.contacts);
+        if (timed) busy += Clock::now() - resumed;
         barrier.pass(t, threads);
+        timed = threads > 1 && (step & 7) == 0;
+        if (timed) resumed = Clock::now();
         const Displacement all = moved(threads, parity);
         const bool holding = neighbors_.holds(all);
         if (!holding || step == last) {  // the last step predicts nothing: the centre stays
@@ -256,7 +267,16 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
         d.gather(domains_, parity);
       }
-      d.leave(particles_, rebuild_follows);
+      // A block cut anew after the build must take all its state from the
+      // shared arrays.
+      balance_.record(t, std::chrono::duration<double>(busy).count(), own);
+      barrier.wait(t, threads);
+#pragma omp master
+      balance_.rebalance(n, threads);
+      barrier.wait(t, threads);
+      int begin, end;
+      balance_.block(n, t, threads, begin, end);
+      d.leave(particles_, rebuild_follows && d.covers(begin, end));
     }
     step_ = reached;
   }

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <optional>
 
+#include "BlockBalance.h"
 #include "Effects.h"
 #include "ForceLoop.h"
 #include "NeighborList.h"
@@ -64,6 +65,7 @@ class Simulation {
   NeighborList neighbors_;
   ForceParameters force_parameters_;
   std::vector<ThreadDomain> domains_;  // one per thread of the last parallel region
+  BlockBalance balance_;
   std::int64_t step_ = 0;
   std::array<double, 3> centre_{};  // of the displacements, as SimulationState::neighbor_centre
 };

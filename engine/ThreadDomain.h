@@ -27,13 +27,6 @@
 
 namespace segsweep {
 
-// The same contiguous block of particles for a thread in every phase of a
-// step and in every domain of a run.
-inline void thread_block(int n, int& begin, int& end) {
-  const int t = omp_get_thread_num(), threads = omp_get_num_threads();
-  begin = int(std::int64_t(n) * t / threads), end = int(std::int64_t(n) * (t + 1) / threads);
-}
-
 class ThreadDomain {
  public:
   // Takes particles begin..end of `p` (back from a rebuild with the same
@@ -58,6 +51,7 @@ class ThreadDomain {
   void leave(Particles& p, bool rebuild_follows = false);
 
   int own() const { return end_ - begin_; }
+  bool covers(int begin, int end) const { return begin == begin_ && end == end_; }
 
   Particles particles;    // the block, then the ghosts
   ListView list;          // the block's lists, in local indices
