@@ -38,24 +38,32 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
     list = {offsets, neighbors, m};
   } else {
     // Lists are symmetric: a block particle with a partner elsewhere is that
-    // partner's ghost in the other domain.
+    // partner's ghost in the other domain. Ghosts are marked in a map of the
+    // whole bed, then numbered in ascending order by a pass over it: no sort,
+    // no search per list entry.
+    const int n = int(p.size());
+    local_of_.resize(n, 0);  // 0 outside a call: 1 marks a ghost, then m + its rank
     for (int i = begin; i < end; ++i) {
       bool read_elsewhere = false;
-      for (int e = offsets[i]; e < offsets[i + 1]; ++e)
-        if (neighbors[e] < begin || neighbors[e] >= end) ghosts_.push_back(neighbors[e]), read_elsewhere = true;
+      for (int e = offsets[i]; e < offsets[i + 1]; ++e) {
+        const int j = neighbors[e];
+        if (j < begin || j >= end) local_of_[j] = 1, read_elsewhere = true;
+      }
       if (read_elsewhere) exported_.push_back(i - begin);
     }
-    std::sort(ghosts_.begin(), ghosts_.end());
-    ghosts_.erase(std::unique(ghosts_.begin(), ghosts_.end()), ghosts_.end());
-    auto local = [&](int j) {
-      if (j >= begin && j < end) return j - begin;
-      return m + int(std::lower_bound(ghosts_.begin(), ghosts_.end(), j) - ghosts_.begin());
+    auto number_ghosts = [&](int from, int to) {
+      for (int j = from; j < to; ++j)
+        if (local_of_[j]) local_of_[j] = m + int(ghosts_.size()), ghosts_.push_back(j);
     };
+    number_ghosts(0, begin), number_ghosts(end, n);
+    for (int i = begin; i < end; ++i) local_of_[i] = i - begin;
     const int first = offsets[begin];
     offsets_.resize(m + 1);
     for (int i = 0; i <= m; ++i) offsets_[i] = offsets[begin + i] - first;
     neighbors_.resize(offsets[end] - first);
-    for (int e = first; e < offsets[end]; ++e) neighbors_[e - first] = local(neighbors[e]);
+    for (int e = first; e < offsets[end]; ++e) neighbors_[e - first] = local_of_[neighbors[e]];
+    for (int j : ghosts_) local_of_[j] = 0;
+    std::fill(local_of_.begin() + begin, local_of_.begin() + end, 0);
     list = {offsets_.data(), neighbors_.data(), m};
 
     particles.grain_count = 0;  // unused: the block's grains and intruders are told apart by index in p

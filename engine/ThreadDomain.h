@@ -68,6 +68,7 @@ class ThreadDomain {
   std::vector<double> inv_radius_;
   std::vector<int> offsets_, neighbors_;  // the block's lists, in local indices
   std::vector<int> ghosts_;               // global indices, ascending
+  std::vector<int> local_of_;             // per particle of the bed, its local index while entering; else 0
   std::vector<int> exported_;             // local indices, ascending, of block particles other domains read
   std::vector<int> ghost_owner_, ghost_slot_;
   std::vector<std::pair<int, int>> read_;  // per owner, the doubles of its outbox read here
