@@ -97,7 +97,7 @@ void NeighborList::build(const Particles& p, const Vec3Array& r) {
     grid.cell = side_ / across;
   }
   grid.inv_cell = 1 / grid.cell;
-  const std::array<const std::vector<double>*, 3> axes{&r.x, &r.y, &r.z};
+  const std::array<const AlignedArray<double>*, 3> axes{&r.x, &r.y, &r.z};
   long cells_so_far = 1;
   for (int a = 0; a < 3; ++a) {
     if (grid.periodic(a)) {

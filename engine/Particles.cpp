@@ -35,14 +35,14 @@ void collect(Self& p, Out& out) {
 }
 }  // namespace
 
-std::vector<std::pair<std::string, std::vector<double>*>> Particles::arrays() {
-  std::vector<std::pair<std::string, std::vector<double>*>> out;
+std::vector<std::pair<std::string, AlignedArray<double>*>> Particles::arrays() {
+  std::vector<std::pair<std::string, AlignedArray<double>*>> out;
   collect(*this, out);
   return out;
 }
 
-std::vector<std::pair<std::string, const std::vector<double>*>> Particles::arrays() const {
-  std::vector<std::pair<std::string, const std::vector<double>*>> out;
+std::vector<std::pair<std::string, const AlignedArray<double>*>> Particles::arrays() const {
+  std::vector<std::pair<std::string, const AlignedArray<double>*>> out;
   collect(*this, out);
   return out;
 }

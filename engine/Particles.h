@@ -8,10 +8,12 @@
 #include <utility>
 #include <vector>
 
+#include "CacheLineAllocator.h"
+
 namespace segsweep {
 
 struct Vec3Array {
-  std::vector<double> x, y, z;
+  AlignedArray<double> x, y, z;
 
   void resize(std::size_t n) { x.assign(n, 0.0), y.assign(n, 0.0), z.assign(n, 0.0); }
   std::size_t size() const { return x.size(); }
@@ -20,7 +22,7 @@ struct Vec3Array {
 
 struct Particles {
   std::size_t grain_count = 0;  // the first grain_count particles are small grains
-  std::vector<double> radius, inv_mass, inv_inertia;
+  AlignedArray<double> radius, inv_mass, inv_inertia;
   Vec3Array position, velocity;
   // Time derivatives beyond velocity: Gear keeps acceleration, jerk and snap;
   // Verlet keeps acceleration.
@@ -37,8 +39,8 @@ struct Particles {
   void add(double radius_value, double density, double x, double y, double z);
 
   // Every array that makes up the state, named, for checkpoints and comparison.
-  std::vector<std::pair<std::string, std::vector<double>*>> arrays();
-  std::vector<std::pair<std::string, const std::vector<double>*>> arrays() const;
+  std::vector<std::pair<std::string, AlignedArray<double>*>> arrays();
+  std::vector<std::pair<std::string, const AlignedArray<double>*>> arrays() const;
   bool operator==(const Particles&) const = default;
 };
 

@@ -121,7 +121,7 @@ WallMotion Simulation::wall() const {
 void Simulation::rebuild_neighbors() {
   if (effects_.periodic_sides) {
     const double side = scene_.container.side;
-    auto wrap = [side](std::vector<double>& x) {
+    auto wrap = [side](AlignedArray<double>& x) {
       for (double& c : x) c -= side * std::floor(c / side + 0.5);
     };
     wrap(particles_.position.x);

@@ -15,7 +15,7 @@ namespace {
 // What moves: what a rebuild and other domains' contacts read of a particle,
 // besides its constant radius and mass (Ω only in a rotating set).
 constexpr Vec3Array Particles::*moving[] = {&Particles::position, &Particles::velocity, &Particles::omega};
-constexpr std::vector<double> Vec3Array::*axes[] = {&Vec3Array::x, &Vec3Array::y, &Vec3Array::z};
+constexpr AlignedArray<double> Vec3Array::*axes[] = {&Vec3Array::x, &Vec3Array::y, &Vec3Array::z};
 
 }  // namespace
 
@@ -71,7 +71,7 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
     particles.omega_derivatives.resize(p.omega_derivatives.size());
     // arrays() lists Ω only for a rotating set; resizing would zero a kept Ω.
     if (particles.rotating() != p.rotating()) particles.omega.resize(p.rotating() ? 1 : 0);
-    auto take_block = [&](const std::vector<double>& source, std::vector<double>& copy) {
+    auto take_block = [&](const AlignedArray<double>& source, AlignedArray<double>& copy) {
       std::copy(source.begin() + begin, source.begin() + end, copy.begin());
     };
     const auto from = p.arrays();
@@ -83,7 +83,7 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
     if (kept)
       for (auto axis : axes) take_block(p.position.*axis, particles.position.*axis);
     // Of a ghost, contacts read these alone; its derivatives stay unset.
-    auto take_ghosts = [&](const std::vector<double>& source, std::vector<double>& copy) {
+    auto take_ghosts = [&](const AlignedArray<double>& source, AlignedArray<double>& copy) {
       for (std::size_t g = 0; g < ghosts_.size(); ++g) copy[m + g] = source[ghosts_[g]];
     };
     take_ghosts(p.radius, particles.radius), take_ghosts(p.inv_mass, particles.inv_mass);
@@ -181,7 +181,7 @@ void ThreadDomain::leave(Particles& p, bool rebuild_follows) {
     std::swap(particles, p);
     return;
   }
-  auto put = [&](const std::vector<double>& from, std::vector<double>& to) {
+  auto put = [&](const AlignedArray<double>& from, AlignedArray<double>& to) {
     std::copy(from.begin(), from.begin() + own(), to.begin() + begin_);
   };
   if (rebuild_follows) {

@@ -136,8 +136,10 @@ class Node {
     return {where_.file, (where_.object == "/" ? "/" : where_.object + "/") + name};
   }
 
-  template <class T>
-  void write_array(const std::string& name, const std::vector<T>& values, Extent extent) const {
+  // Any contiguous array: a std::vector, or the engine's AlignedArray.
+  template <class Values>
+  void write_array(const std::string& name, const Values& values, Extent extent) const {
+    using T = typename Values::value_type;
     Where where = inside(name);
     const hsize_t size = values.size(), unlimited = H5S_UNLIMITED;
     Dataspace space(H5Screate_simple(1, &size, extent == Extent::extendible ? &unlimited : nullptr), where,
@@ -156,8 +158,8 @@ class Node {
 
   // Refuses any stored type other than T's exactly: a float32 copy of a double
   // would restore a different state without a word.
-  template <class T>
-  std::vector<T> read_array(const std::string& name) const {
+  template <class T, class Values = std::vector<T>>
+  Values read_array(const std::string& name) const {
     Where where = inside(name);
     Dataset dataset(H5Dopen2(id(), name.c_str(), H5P_DEFAULT), where, "opening dataset");
     Datatype type(H5Dget_type(dataset.get()), where, "reading the type of");
@@ -169,7 +171,7 @@ class Node {
       throw Error(where.file, where.object + " is not one-dimensional");
     hsize_t size = 0;
     check(H5Sget_simple_extent_dims(space.get(), &size, nullptr), where, "reading the size of");
-    std::vector<T> values(size);
+    Values values(size);
     if (size > 0)
       check(H5Dread(dataset.get(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), where,
             "reading");

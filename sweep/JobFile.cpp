@@ -127,8 +127,9 @@ void write_vec3(const Node& group, const std::string& name, const Vec3Array& a) 
 }
 
 Vec3Array read_vec3(const Node& group, const std::string& name) {
-  return {group.read_array<double>(name + "_x"), group.read_array<double>(name + "_y"),
-          group.read_array<double>(name + "_z")};
+  using Axis = AlignedArray<double>;
+  return {group.read_array<double, Axis>(name + "_x"), group.read_array<double, Axis>(name + "_y"),
+          group.read_array<double, Axis>(name + "_z")};
 }
 
 void write_checkpoint(const Node& root, const SimulationState& state) {
@@ -166,7 +167,7 @@ SimulationState read_checkpoint(const Node& root) {
   // arrays() lists omega only for a rotating set: a placeholder size puts it
   // in the list, and reading replaces it.
   if (group.read_int_attribute("rotating") != 0) p.omega.resize(1);
-  for (auto& [name, values] : p.arrays()) *values = group.read_array<double>(name);
+  for (auto& [name, values] : p.arrays()) *values = group.read_array<double, AlignedArray<double>>(name);
   state.neighbor_reference = read_vec3(group, "neighbor_reference");
   if (group.has("neighbor_centre")) {
     const std::vector<double> centre = group.read_array<double>("neighbor_centre");

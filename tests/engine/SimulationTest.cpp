@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 #include "Simulation.h"
@@ -66,6 +67,21 @@ TEST_P(Handover, CarriedDerivativesAreKept) {
   EXPECT_EQ(second.particles().position_derivatives[0].z[0], carried.position_derivatives[0].z[0])
       << "stored acceleration reset by the constructor";
   EXPECT_EQ(test::first_difference(second.particles(), carried), "");
+}
+
+// The step loops read whole cache lines per SIMD lane only if every state
+// array starts on one (CacheLineAllocator.h), also in a Simulation's copies
+// and after the arrays grew.
+TEST_P(Handover, StateArraysStartOnACacheLine) {
+  Particles grains;
+  for (int i = 0; i < 37; ++i) grains.add(7.5e-4, 2000, 2e-3 * (i % 6), 2e-3 * (i / 6), 1e-3);
+  grains.grain_count = grains.size();
+  Simulation sim(scene(), grains);
+  sim.advance(2);
+  const Particles* const sets[] = {&grains, &sim.particles()};
+  for (const Particles* p : sets)
+    for (const auto& [array, values] : p->arrays())
+      EXPECT_EQ(reinterpret_cast<std::uintptr_t>(values->data()) % 64, 0u) << array;
 }
 
 INSTANTIATE_TEST_SUITE_P(Integrators, Handover, ::testing::Values(IntegratorKind::gear, IntegratorKind::verlet),

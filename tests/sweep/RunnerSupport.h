@@ -277,7 +277,7 @@ inline std::optional<std::size_t> wait_for_checkpoint(Child& child, const Result
   return found;
 }
 
-inline bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+inline bool same_bits(const AlignedArray<double>& a, const AlignedArray<double>& b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
 }
 inline bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }

@@ -108,7 +108,7 @@ TEST_F(SnapshotTest, FrameHoldsTheStateAtItsStep) {
   EXPECT_NE(frame.floor_z, 0.0);  // vibrating: the floor has moved
   EXPECT_EQ(frame.position, p.position);
   EXPECT_EQ(frame.velocity, p.velocity);
-  EXPECT_EQ(frame.radius, p.radius);
+  EXPECT_EQ(frame.radius, std::vector<double>(p.radius.begin(), p.radius.end()));
   for (std::size_t i = 0; i < p.size(); ++i) {
     EXPECT_EQ(frame.height[i], p.position.z[i] - sim.wall().z) << i;
     EXPECT_EQ(frame.intruder[i], i >= 50 ? 1 : 0) << i;
