@@ -227,7 +227,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       find_own_contacts<E>(d.particles, d.force, d.contacts);
       compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
       // One step in eight is timed, from the end of a wait at the barrier to
-      // the start of the next: a clock read costs about 1 % of a step.
+      // the start of the next: its two clock reads cost about 1 % of a step.
       using Clock = std::chrono::steady_clock;
       Clock::time_point resumed{};
       Clock::duration busy{};
