@@ -262,8 +262,9 @@ inline void collect_incoming(ContactData& data, int n) {
 // nothing at a given step: a first loop, in SIMD lanes, gives every particle
 // the accelerations of touching nothing and flags those that may touch a wall
 // (a grain clear of the cylinder by a relative 1e-9 cannot, so it takes no
-// square root); the step's contacts flag their bodies; a last loop computes
-// the flagged ones in full.
+// square root) or that receive a contact from a lower partner
+// (collect_incoming counted them); the step's contacts flag the bodies that
+// computed them; a last loop computes the flagged ones in full.
 // Ghosts: the domain has pairs with ghosts (a team of one has none).
 template <bool Gravity, bool Rotation, bool WallFriction, bool LateralWall, bool Ghosts>
 SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForceParameters& k,
@@ -292,7 +293,7 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
   };
 #pragma omp simd
   for (int i = 0; i < n; ++i) {
-    bool touching = radius[i] - (pz[i] - wall.z) > 0;
+    bool touching = incoming_count[i] > 0 || radius[i] - (pz[i] - wall.z) > 0;
     if constexpr (LateralWall) touching = touching || px[i] * px[i] + py[i] * py[i] > clear2(i);
     flagged[i] = touching;
     ax[i] = 0.0 * inv_mass[i], ay[i] = 0.0 * inv_mass[i], az[i] = 0.0 * inv_mass[i];
@@ -304,10 +305,9 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
   }
   // A few dozen contacts a step flag their bodies, where counting each
   // particle's contacts would take a gather per particle.
-  const int *__restrict particle = data.pair_particle.data(), *__restrict partner = data.pair_partner.data();
+  const int* __restrict particle = data.pair_particle.data();
   const int* __restrict contact_pair = data.contact_pair.data();
   for (int c = 0; c < before[data.pairs()]; ++c) flagged[particle[contact_pair[c]]] = true;
-  for (int c = 0; c < before[data.own_pairs()]; ++c) flagged[partner[contact_pair[c]]] = true;
   int* const busy = flagged;  // compacted in place: busy[b] is written after flagged[b] is read
   int count = 0;
   for (int i = 0; i < n; ++i) {

@@ -1,5 +1,7 @@
 #include "ThreadDomain.h"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <bit>
 #include <utility>

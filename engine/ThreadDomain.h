@@ -15,9 +15,6 @@
 // A thread computes exactly what it would on the shared arrays, in the same
 // order: the same bits for any number of threads.
 
-#include <omp.h>
-
-#include <cstdint>
 #include <utility>
 #include <vector>
 
