@@ -7,7 +7,6 @@
 //   V = v_ij − (v_ij·n) n + n × (R_i Ω_i + R_j Ω_j)     (the paper's (r_i − r_j) is n)
 
 #include <Eigen/Core>
-#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 
@@ -39,16 +38,6 @@ using Vec3 = Eigen::Vector3d;
                                                  double friction, double normal) {
   const double magnitude = std::min(gamma_s * reduced_mass * sliding_speed, friction * std::abs(normal));
   return sliding_speed > 0 ? magnitude / sliding_speed : 0.0;
-}
-
-[[gnu::always_inline]] inline Vec3 shear_force(const Vec3& surface_velocity, double gamma_s, double reduced_mass,
-                        double friction, double normal) {
-  return -shear_scale(surface_velocity.norm(), gamma_s, reduced_mass, friction, normal) * surface_velocity;
-}
-
-// Tangential part of the relative velocity of the surfaces at the contact.
-[[gnu::always_inline]] inline Vec3 sliding_velocity(const Vec3& relative_velocity, const Vec3& n, double normal_speed) {
-  return relative_velocity - normal_speed * n;
 }
 
 // Duration of an elastic Hertz impact and its largest overlap (Landau-Lifshitz):

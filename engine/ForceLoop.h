@@ -79,6 +79,11 @@ struct ContactData {
   std::vector<int> contact_pair, contacts_before, incoming, incoming_count;
   std::vector<int> touching;  // per particle, scratch of the sum pass
   Vec3Array contact_force, contact_moment;
+  // Each step: the particles that may touch the floor, the lateral wall, in
+  // ascending order, with their wall contacts' force, n × S and (lateral
+  // wall) whether they do touch.
+  std::vector<int> floor_particle, lateral_particle, lateral_touching, floor_flag, lateral_flag;
+  Vec3Array floor_force, floor_moment, lateral_force, lateral_moment;
 
   int own_pairs() const { return ghost_begin.empty() ? 0 : ghost_begin[0]; }
   int pairs() const { return int(pair_particle.size()); }
@@ -117,6 +122,14 @@ struct ContactData {
     ghost_begin[n] = pairs();
     contact_pair.resize(pairs()), contacts_before.assign(pairs() + 1, 0);
     incoming.resize(lower_pairs), incoming_count.resize(n), touching.resize(n);
+    floor_particle.resize(n), lateral_particle.resize(n), lateral_touching.resize(n);
+    floor_flag.resize(n), lateral_flag.resize(n);
+    // Written each step before they are read: grown, never cleared.
+    auto room = [n](Vec3Array& a) {
+      if (a.size() < std::size_t(n)) a.resize(n);
+    };
+    room(floor_force), room(lateral_force);
+    if (rotation) room(floor_moment), room(lateral_moment);
     contact_force.resize(pairs());
     if (rotation) contact_moment.resize(pairs());
   }
@@ -126,32 +139,32 @@ namespace detail {
 
 using contact::Vec3;
 
-struct ContactResult {
-  Vec3 force = Vec3::Zero();
-  Vec3 shear_moment = Vec3::Zero();  // n × S
-};
-
-// One contact's force on particle i and n × S; `spin` is R_i Ω_i + R_j Ω_j.
+// One contact's force on body i and n × S, on plain components so that the
+// SIMD loops over grain and wall contacts share one formula (the vectoriser
+// sees through no Eigen temporaries and no structs): overlap ξ, the unit
+// normal n towards i, the relative velocity u = v_i − v_j, the spin
+// o = R_i Ω_i + R_j Ω_j (read only with rotation), Y_ij and m_ij. Without
+// friction n × S is zero.
 template <bool Friction, bool Rotation>
-[[gnu::always_inline]] inline ContactResult contact_force(double overlap, const Vec3& n,
-                                                          const Vec3& relative_velocity,
-                                                          const Vec3& spin, double stiffness,
-                                                          double reduced_mass, const Material& material,
-                                                          double normal_floor) {
-  ContactResult out;
-  const double normal_speed = relative_velocity.dot(n);
-  const double normal = contact::normal_force(stiffness, overlap, material.gamma_n, reduced_mass,
-                                              normal_speed, normal_floor);
-  out.force = normal * n;
+[[gnu::always_inline]] inline void contact_force(double overlap, double nx, double ny, double nz, double ux, double uy,
+                                                 double uz, double ox, double oy, double oz, double stiffness,
+                                                 double reduced_mass, const Material& material, double normal_floor,
+                                                 double& fx, double& fy, double& fz, double& mx, double& my,
+                                                 double& mz) {
+  const double normal_speed = ux * nx + uy * ny + uz * nz;
+  const double normal =
+      contact::normal_force(stiffness, overlap, material.gamma_n, reduced_mass, normal_speed, normal_floor);
+  fx = normal * nx, fy = normal * ny, fz = normal * nz;
+  mx = 0, my = 0, mz = 0;
   if constexpr (Friction) {
-    Vec3 sliding = contact::sliding_velocity(relative_velocity, n, normal_speed);
-    if constexpr (Rotation) sliding += n.cross(spin);
-    const Vec3 shear =
-        contact::shear_force(sliding, material.gamma_s, reduced_mass, material.friction, normal);
-    out.force += shear;
-    if constexpr (Rotation) out.shear_moment = n.cross(shear);
+    double sx = ux - normal_speed * nx, sy = uy - normal_speed * ny, sz = uz - normal_speed * nz;
+    if constexpr (Rotation) sx += ny * oz - nz * oy, sy += nz * ox - nx * oz, sz += nx * oy - ny * ox;
+    const double scale = contact::shear_scale(std::sqrt(sx * sx + sy * sy + sz * sz), material.gamma_s,
+                                              reduced_mass, material.friction, normal);
+    const double tx = -scale * sx, ty = -scale * sy, tz = -scale * sz;
+    fx += tx, fy += ty, fz += tz;
+    if constexpr (Rotation) mx = ny * tz - nz * ty, my = nz * tx - nx * tz, mz = nx * ty - ny * tx;
   }
-  return out;
 }
 
 inline Vec3 load(const Vec3Array& a, int i) { return Vec3(a.x[i], a.y[i], a.z[i]); }
@@ -172,9 +185,8 @@ auto separation_in(const Particles& p, const ForceParameters& k) {
 // Finding contacts and computing their forces are two loops. find_contacts, a
 // flat run over pairs h0..h1, compacts those in contact after the contacts
 // before h0; contact_forces, free of the unpredictable contact branch,
-// computes contacts c0..c1 in SIMD lanes (on plain components: the vectoriser
-// sees through no Eigen temporaries), with contact_force's arithmetic,
-// operation for operation. The first loop is most of a step's force time.
+// computes contacts c0..c1 in SIMD lanes. The first loop is most of a step's
+// force time.
 template <bool Periodic>
 SEGSWEEP_HOT_LOOP void find_contacts(const Particles& p, const ForceParameters& k, ContactData& data, int h0,
                                      int h1) {
@@ -198,8 +210,8 @@ SEGSWEEP_HOT_LOOP void contact_forces(const Particles& p, const ForceParameters&
   const auto separation = separation_in<Periodic>(p, k);
   const double *__restrict vx = p.velocity.x.data(), *__restrict vy = p.velocity.y.data(),
                            *__restrict vz = p.velocity.z.data();
-  const Vec3Array& spin = Rotation ? p.omega : p.velocity;  // read only with rotation
-  const double *__restrict wx = spin.x.data(), *__restrict wy = spin.y.data(), *__restrict wz = spin.z.data();
+  const Vec3Array& omega = Rotation ? p.omega : p.velocity;  // read only with rotation
+  const double *__restrict wx = omega.x.data(), *__restrict wy = omega.y.data(), *__restrict wz = omega.z.data();
   const double* __restrict radius = p.radius.data();
   const int *__restrict particle = data.pair_particle.data(), *__restrict partner = data.pair_partner.data();
   const int* __restrict contact_pair = data.contact_pair.data();
@@ -219,26 +231,17 @@ SEGSWEEP_HOT_LOOP void contact_forces(const Particles& p, const ForceParameters&
     separation(i, j, dx, dy, dz);
     const double distance = std::sqrt(dx * dx + dy * dy + dz * dz);
     const double inv = 1.0 / distance;
-    const double nx = dx * inv, ny = dy * inv, nz = dz * inv;
-    const double ux = vx[i] - vx[j], uy = vy[i] - vy[j], uz = vz[i] - vz[j];
-    const double normal_speed = ux * nx + uy * ny + uz * nz;
-    const double normal = contact::normal_force(stiffness[h], radius_i + radius_j - distance, grain.gamma_n,
-                                                reduced_mass[h], normal_speed, normal_floor);
-    double force_x = normal * nx, force_y = normal * ny, force_z = normal * nz;
-    if constexpr (GrainFriction) {
-      double sx = ux - normal_speed * nx, sy = uy - normal_speed * ny, sz = uz - normal_speed * nz;
-      if constexpr (Rotation) {
-        const double ox = radius_i * wx[i] + radius_j * wx[j], oy = radius_i * wy[i] + radius_j * wy[j],
-                     oz = radius_i * wz[i] + radius_j * wz[j];
-        sx += ny * oz - nz * oy, sy += nz * ox - nx * oz, sz += nx * oy - ny * ox;
-      }
-      const double scale = contact::shear_scale(std::sqrt(sx * sx + sy * sy + sz * sz), grain.gamma_s,
-                                                reduced_mass[h], grain.friction, normal);
-      const double tx = -scale * sx, ty = -scale * sy, tz = -scale * sz;
-      force_x += tx, force_y += ty, force_z += tz;
-      if constexpr (Rotation) mx[c] = ny * tz - nz * ty, my[c] = nz * tx - nx * tz, mz[c] = nx * ty - ny * tx;
-    }
+    double ox = 0, oy = 0, oz = 0;
+    if constexpr (Rotation)
+      ox = radius_i * wx[i] + radius_j * wx[j], oy = radius_i * wy[i] + radius_j * wy[j],
+      oz = radius_i * wz[i] + radius_j * wz[j];
+    double force_x, force_y, force_z, moment_x, moment_y, moment_z;
+    contact_force<GrainFriction, Rotation>(radius_i + radius_j - distance, dx * inv, dy * inv, dz * inv,
+                                           vx[i] - vx[j], vy[i] - vy[j], vz[i] - vz[j], ox, oy, oz, stiffness[h],
+                                           reduced_mass[h], grain, normal_floor, force_x, force_y, force_z,
+                                           moment_x, moment_y, moment_z);
     fx[c] = force_x, fy[c] = force_y, fz[c] = force_z;
+    if constexpr (Rotation) mx[c] = moment_x, my[c] = moment_y, mz[c] = moment_z;
   }
 }
 
@@ -257,6 +260,52 @@ inline void collect_incoming(ContactData& data, int n) {
   }
 }
 
+// The wall contacts of particles particle[0..count), in SIMD lanes: the
+// floor's normal is (0, 0, 1), the lateral wall's points to the axis, and
+// touching[w] says whether particle[w] touches the lateral wall (it was
+// flagged within 1e-9 of it); the floor's were flagged touching it.
+template <bool Lateral, bool Friction, bool Rotation>
+SEGSWEEP_HOT_LOOP void wall_forces(const Particles& p, const ForceParameters& k, WallMotion wall,
+                                   const int* __restrict particle, int count, Vec3Array& force, Vec3Array& moment,
+                                   int* __restrict touching) {
+  const double *__restrict px = p.position.x.data(), *__restrict py = p.position.y.data(),
+                           *__restrict pz = p.position.z.data();
+  const double *__restrict vx = p.velocity.x.data(), *__restrict vy = p.velocity.y.data(),
+                           *__restrict vz = p.velocity.z.data();
+  const Vec3Array& omega = Rotation ? p.omega : p.velocity;  // read only with rotation
+  const double *__restrict wx = omega.x.data(), *__restrict wy = omega.y.data(), *__restrict wz = omega.z.data();
+  const double *__restrict radius = p.radius.data(), *__restrict inv_mass = p.inv_mass.data(),
+                           *__restrict inv_radius = k.inv_radius;
+  double *__restrict fx = force.x.data(), *__restrict fy = force.y.data(), *__restrict fz = force.z.data();
+  double *__restrict mx = moment.x.data(), *__restrict my = moment.y.data(), *__restrict mz = moment.z.data();
+  const Material material = k.wall;
+#pragma omp simd
+  for (int w = 0; w < count; ++w) {
+    const int i = particle[w];
+    const double radius_i = radius[i];
+    double overlap, nx, ny, nz;
+    if constexpr (Lateral) {
+      const double x = px[i], y = py[i];
+      const double axial = std::sqrt(x * x + y * y);
+      overlap = radius_i - (k.cylinder_radius - axial);
+      nx = -x / axial, ny = -y / axial, nz = 0;
+      touching[w] = overlap > 0;
+    } else {
+      overlap = radius_i - (pz[i] - wall.z);
+      nx = 0, ny = 0, nz = 1;
+    }
+    double ox = 0, oy = 0, oz = 0;
+    if constexpr (Rotation) ox = radius_i * wx[i], oy = radius_i * wy[i], oz = radius_i * wz[i];
+    double force_x, force_y, force_z, moment_x, moment_y, moment_z;
+    contact_force<Friction, Rotation>(overlap, nx, ny, nz, vx[i] - 0.0, vy[i] - 0.0, vz[i] - wall.velocity, ox, oy, oz,
+                                      contact::hertz_stiffness(material.modulus, inv_radius[i], k.inv_wall_radius),
+                                      1.0 / inv_mass[i], material, k.normal_floor, force_x, force_y, force_z,
+                                      moment_x, moment_y, moment_z);
+    fx[w] = force_x, fy[w] = force_y, fz[w] = force_z;
+    if constexpr (Rotation) mx[w] = moment_x, my[w] = moment_y, mz[w] = moment_z;
+  }
+}
+
 // Sums each particle's contacts in list order, adds its wall contacts and
 // gravity, and stores its accelerations. Most grains of a shaken bed touch
 // nothing at a given step: a first loop, in SIMD lanes, gives every particle
@@ -264,7 +313,8 @@ inline void collect_incoming(ContactData& data, int n) {
 // (a grain clear of the cylinder by a relative 1e-9 cannot, so it takes no
 // square root) or that receive a contact from a lower partner
 // (collect_incoming counted them); the step's contacts flag the bodies that
-// computed them; a last loop computes the flagged ones in full.
+// computed them; the wall contacts are computed in SIMD lanes over the
+// particles flagged for each wall; a last loop sums the flagged ones in full.
 // Ghosts: the domain has pairs with ghosts (a team of one has none).
 template <bool Gravity, bool Rotation, bool WallFriction, bool LateralWall, bool Ghosts>
 SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForceParameters& k,
@@ -291,11 +341,14 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
     const double clear = (k.cylinder_radius - radius[i]) * (1 - 1e-9);
     return clear * clear;
   };
+  int *__restrict floor_flag = data.floor_flag.data(), *__restrict lateral_flag = data.lateral_flag.data();
 #pragma omp simd
   for (int i = 0; i < n; ++i) {
-    bool touching = incoming_count[i] > 0 || radius[i] - (pz[i] - wall.z) > 0;
-    if constexpr (LateralWall) touching = touching || px[i] * px[i] + py[i] * py[i] > clear2(i);
-    flagged[i] = touching;
+    const bool floor = radius[i] - (pz[i] - wall.z) > 0;
+    bool lateral = false;
+    if constexpr (LateralWall) lateral = px[i] * px[i] + py[i] * py[i] > clear2(i);
+    floor_flag[i] = floor, lateral_flag[i] = lateral;
+    flagged[i] = incoming_count[i] > 0 || floor || lateral;
     ax[i] = 0.0 * inv_mass[i], ay[i] = 0.0 * inv_mass[i], az[i] = 0.0 * inv_mass[i];
     if constexpr (Gravity) az[i] -= k.gravity;
     if constexpr (Rotation) {
@@ -309,14 +362,20 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
   const int* __restrict contact_pair = data.contact_pair.data();
   for (int c = 0; c < before[data.pairs()]; ++c) flagged[particle[contact_pair[c]]] = true;
   int* const busy = flagged;  // compacted in place: busy[b] is written after flagged[b] is read
-  int count = 0;
+  int *__restrict floor_particle = data.floor_particle.data(), *__restrict lateral_particle = data.lateral_particle.data();
+  int count = 0, floor_count = 0, lateral_count = 0;
   for (int i = 0; i < n; ++i) {
     const int touching = flagged[i];
-    busy[count] = i;
-    count += touching;
+    busy[count] = i, floor_particle[floor_count] = i, lateral_particle[lateral_count] = i;
+    count += touching, floor_count += floor_flag[i], lateral_count += lateral_flag[i];
   }
+  wall_forces<false, true, Rotation>(p, k, wall, floor_particle, floor_count, data.floor_force, data.floor_moment,
+                                     nullptr);
+  if constexpr (LateralWall)
+    wall_forces<true, WallFriction, Rotation>(p, k, wall, lateral_particle, lateral_count, data.lateral_force,
+                                              data.lateral_moment, data.lateral_touching.data());
 
-  const Vec3 wall_velocity(0, 0, wall.velocity);
+  int next_floor = 0, next_lateral = 0;
   for (int b = 0; b < count; ++b) {
     const int i = busy[b];
     Vec3 force = Vec3::Zero(), moment = Vec3::Zero();
@@ -334,35 +393,22 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
     if constexpr (Ghosts)
       for (int c = mid; c < before[ghost_begin[i + 1]]; ++c) add(c, true);
 
-    const double radius_i = radius[i], inv_radius_i = k.inv_radius[i];
-    auto spin = [&] {
-      Vec3 s = Vec3::Zero();
-      if constexpr (Rotation) s = radius_i * load(p.omega, i);
-      return s;
-    };
-    const double floor_overlap = radius_i - (pz[i] - wall.z);
-    if (floor_overlap > 0) {
-      const Vec3 vi = load(p.velocity, i), spin_i = spin();
-      const ContactResult c = contact_force<true, Rotation>(
-          floor_overlap, Vec3(0, 0, 1), vi - wall_velocity, spin_i,
-          contact::hertz_stiffness(k.wall.modulus, inv_radius_i, k.inv_wall_radius), 1.0 / inv_mass[i], k.wall,
-          k.normal_floor);
-      force += c.force, moment += c.shear_moment;
+    // Each wall contact was computed above for its particles in ascending order.
+    if (next_floor < floor_count && floor_particle[next_floor] == i) {
+      force += load(data.floor_force, next_floor);
+      if constexpr (Rotation) moment += load(data.floor_moment, next_floor);
+      ++next_floor;
     }
-    if constexpr (LateralWall) {
-      const double x = px[i], y = py[i];
-      const double axial = std::sqrt(x * x + y * y);
-      const double lateral_overlap = radius_i - (k.cylinder_radius - axial);
-      if (lateral_overlap > 0) {
-        const Vec3 vi = load(p.velocity, i), spin_i = spin();
-        const ContactResult c = contact_force<WallFriction, Rotation>(
-            lateral_overlap, Vec3(-x / axial, -y / axial, 0), vi - wall_velocity, spin_i,
-            contact::hertz_stiffness(k.wall.modulus, inv_radius_i, k.inv_wall_radius), 1.0 / inv_mass[i], k.wall,
-            k.normal_floor);
-        force += c.force, moment += c.shear_moment;
+    if constexpr (LateralWall)
+      if (next_lateral < lateral_count && lateral_particle[next_lateral] == i) {
+        if (data.lateral_touching[next_lateral]) {
+          force += load(data.lateral_force, next_lateral);
+          if constexpr (Rotation) moment += load(data.lateral_moment, next_lateral);
+        }
+        ++next_lateral;
       }
-    }
 
+    const double radius_i = radius[i];
     Vec3 a = force * inv_mass[i];
     if constexpr (Gravity) a.z() -= k.gravity;
     store(acceleration, i, a);
