@@ -80,9 +80,9 @@ struct ContactData {
   std::vector<int> touching;  // per particle, scratch of the sum pass
   Vec3Array contact_force, contact_moment;
   // Each step: the particles that may touch the floor, the lateral wall, in
-  // ascending order, with their wall contacts' force, n × S and (lateral
-  // wall) whether they do touch.
-  std::vector<int> floor_particle, lateral_particle, lateral_touching, floor_flag, lateral_flag;
+  // ascending order, with their wall contacts' force, n × S and whether they
+  // do touch.
+  std::vector<int> floor_particle, lateral_particle, floor_touching, lateral_touching, floor_flag, lateral_flag;
   Vec3Array floor_force, floor_moment, lateral_force, lateral_moment;
 
   int own_pairs() const { return ghost_begin.empty() ? 0 : ghost_begin[0]; }
@@ -122,7 +122,7 @@ struct ContactData {
     ghost_begin[n] = pairs();
     contact_pair.resize(pairs()), contacts_before.assign(pairs() + 1, 0);
     incoming.resize(lower_pairs), incoming_count.resize(n), touching.resize(n);
-    floor_particle.resize(n), lateral_particle.resize(n), lateral_touching.resize(n);
+    floor_particle.resize(n), lateral_particle.resize(n), floor_touching.resize(n), lateral_touching.resize(n);
     floor_flag.resize(n), lateral_flag.resize(n);
     // Written each step before they are read: grown, never cleared.
     auto room = [n](Vec3Array& a) {
@@ -261,9 +261,9 @@ inline void collect_incoming(ContactData& data, int n) {
 }
 
 // The wall contacts of particles particle[0..count), in SIMD lanes: the
-// floor's normal is (0, 0, 1), the lateral wall's points to the axis, and
-// touching[w] says whether particle[w] touches the lateral wall (it was
-// flagged within 1e-9 of it); the floor's were flagged touching it.
+// floor's normal is (0, 0, 1), the lateral wall's points to the axis;
+// touching[w] says whether particle[w] does touch (a lateral one was flagged
+// within 1e-9 of the wall).
 template <bool Lateral, bool Friction, bool Rotation>
 SEGSWEEP_HOT_LOOP void wall_forces(const Particles& p, const ForceParameters& k, WallMotion wall,
                                    const int* __restrict particle, int count, Vec3Array& force, Vec3Array& moment,
@@ -289,15 +289,15 @@ SEGSWEEP_HOT_LOOP void wall_forces(const Particles& p, const ForceParameters& k,
       const double axial = std::sqrt(x * x + y * y);
       overlap = radius_i - (k.cylinder_radius - axial);
       nx = -x / axial, ny = -y / axial, nz = 0;
-      touching[w] = overlap > 0;
     } else {
       overlap = radius_i - (pz[i] - wall.z);
       nx = 0, ny = 0, nz = 1;
     }
+    touching[w] = overlap > 0;
     double ox = 0, oy = 0, oz = 0;
     if constexpr (Rotation) ox = radius_i * wx[i], oy = radius_i * wy[i], oz = radius_i * wz[i];
     double force_x, force_y, force_z, moment_x, moment_y, moment_z;
-    contact_force<Friction, Rotation>(overlap, nx, ny, nz, vx[i] - 0.0, vy[i] - 0.0, vz[i] - wall.velocity, ox, oy, oz,
+    contact_force<Friction, Rotation>(overlap, nx, ny, nz, vx[i], vy[i], vz[i] - wall.velocity, ox, oy, oz,
                                       contact::hertz_stiffness(material.modulus, inv_radius[i], k.inv_wall_radius),
                                       1.0 / inv_mass[i], material, k.normal_floor, force_x, force_y, force_z,
                                       moment_x, moment_y, moment_z);
@@ -370,12 +370,22 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
     count += touching, floor_count += floor_flag[i], lateral_count += lateral_flag[i];
   }
   wall_forces<false, true, Rotation>(p, k, wall, floor_particle, floor_count, data.floor_force, data.floor_moment,
-                                     nullptr);
+                                     data.floor_touching.data());
   if constexpr (LateralWall)
     wall_forces<true, WallFriction, Rotation>(p, k, wall, lateral_particle, lateral_count, data.lateral_force,
                                               data.lateral_moment, data.lateral_touching.data());
 
   int next_floor = 0, next_lateral = 0;
+  // Each wall's contacts were computed above for its particles in ascending order.
+  auto add_wall = [&](int i, const int* wall_particle, int wall_count, int& next, const std::vector<int>& touching,
+                      const Vec3Array& wall_force, const Vec3Array& wall_moment, Vec3& force, Vec3& moment) {
+    if (next == wall_count || wall_particle[next] != i) return;
+    if (touching[next]) {
+      force += load(wall_force, next);
+      if constexpr (Rotation) moment += load(wall_moment, next);
+    }
+    ++next;
+  };
   for (int b = 0; b < count; ++b) {
     const int i = busy[b];
     Vec3 force = Vec3::Zero(), moment = Vec3::Zero();
@@ -393,20 +403,11 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
     if constexpr (Ghosts)
       for (int c = mid; c < before[ghost_begin[i + 1]]; ++c) add(c, true);
 
-    // Each wall contact was computed above for its particles in ascending order.
-    if (next_floor < floor_count && floor_particle[next_floor] == i) {
-      force += load(data.floor_force, next_floor);
-      if constexpr (Rotation) moment += load(data.floor_moment, next_floor);
-      ++next_floor;
-    }
+    add_wall(i, floor_particle, floor_count, next_floor, data.floor_touching, data.floor_force, data.floor_moment,
+             force, moment);
     if constexpr (LateralWall)
-      if (next_lateral < lateral_count && lateral_particle[next_lateral] == i) {
-        if (data.lateral_touching[next_lateral]) {
-          force += load(data.lateral_force, next_lateral);
-          if constexpr (Rotation) moment += load(data.lateral_moment, next_lateral);
-        }
-        ++next_lateral;
-      }
+      add_wall(i, lateral_particle, lateral_count, next_lateral, data.lateral_touching, data.lateral_force,
+               data.lateral_moment, force, moment);
 
     const double radius_i = radius[i];
     Vec3 a = force * inv_mass[i];
