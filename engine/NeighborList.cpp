@@ -17,7 +17,7 @@ struct NeighborList::Grid {
   std::array<int, 3> count{};
   double cell = 0, inv_cell = 0;
   double side = 0;  // periodic side in x and y, or 0
-  double grain_radius_max = 0;
+  double reach_max = 0;  // of the grains, R + s/2
 
   bool periodic(int axis) const { return side > 0 && axis < 2; }
   // Clamping keeps far-flung particles in the border cells: the map stays
@@ -79,14 +79,52 @@ struct NeighborList::Grid {
   }
 };
 
-void NeighborList::build(const Particles& p, const Vec3Array& r) {
+AlignedArray<double> NeighborList::skins_for(const Particles& p) const {
+  const int grains = int(p.grain_count);
+  AlignedArray<double> skins = base_skins(p.size());
+  const int fast = grains / 10;
+  if (fast == 0) return skins;
+  double mean[3] = {0, 0, 0};
+  const Vec3Array& v = p.velocity;
+  for (int i = 0; i < grains; ++i) mean[0] += v.x[i], mean[1] += v.y[i], mean[2] += v.z[i];
+  for (double& m : mean) m /= grains;
+  std::vector<double> speed2(grains);
+  for (int i = 0; i < grains; ++i)
+    speed2[i] = (v.x[i] - mean[0]) * (v.x[i] - mean[0]) + (v.y[i] - mean[1]) * (v.y[i] - mean[1]) +
+                (v.z[i] - mean[2]) * (v.z[i] - mean[2]);
+  // The speed of the grain next after the fastest tenth: those faster widen their skins.
+  std::vector<double> ranked = speed2;
+  const auto next = ranked.begin() + (grains - 1 - fast);
+  std::nth_element(ranked.begin(), next, ranked.end());
+  const double next2 = *next;
+  const double radius_max = *std::max_element(p.radius.begin(), p.radius.begin() + grains);
+  for (int i = 0; i < grains; ++i)
+    if (speed2[i] > next2) {
+      const double room = skin_ + 2 * (radius_max - p.radius[i]);
+      skins[i] = next2 > 0 ? std::min(room, skin_ * std::sqrt(speed2[i] / next2)) : room;
+    }
+  return skins;
+}
+
+void NeighborList::build(const Particles& p, const Vec3Array& r, AlignedArray<double> skins) {
   const int n = int(p.size());
   const int grains = int(p.grain_count);
+  if (skins.size() != p.size())
+    throw std::invalid_argument("neighbour lists need a skin for each of the " + std::to_string(n) + " particles, got " +
+                                std::to_string(skins.size()));
+  // Below the base skin, the displacements' spread would no longer bound a pair's approach.
+  for (int i = 0; i < n; ++i)
+    if (!(skins[i] >= skin_) || !std::isfinite(skins[i]))
+      throw std::invalid_argument("particle " + std::to_string(i) + "'s neighbour skin " + std::to_string(skins[i]) +
+                                  " m is not a finite skin of at least the base skin, " + std::to_string(skin_) + " m");
+  skins_ = std::move(skins);
+  weights_.resize(n);
+  for (int i = 0; i < n; ++i) weights_[i] = (skin_ / skins_[i]) * (skin_ / skins_[i]);
 
   Grid grid;
   grid.side = side_;
-  grid.grain_radius_max = grains ? *std::max_element(p.radius.begin(), p.radius.begin() + grains) : 0;
-  grid.cell = 2 * grid.grain_radius_max + skin_;
+  for (int i = 0; i < grains; ++i) grid.reach_max = std::max(grid.reach_max, p.radius[i] + 0.5 * skins_[i]);
+  grid.cell = 2 * grid.reach_max;
   if (side_ > 0) {
     const int across = int(std::floor(side_ / grid.cell));
     // Fewer than three cells would visit one neighbour cell twice.
@@ -150,10 +188,11 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
   const int n = int(p.size());
   const int cells = int(cell_start_.size()) - 1;
   sorted_.resize(grains);
-  sorted_radius_.resize(grains);
+  sorted_reach_.resize(grains);
   for (int k = 0; k < grains; ++k) {
     const int i = cell_items_[k];
-    sorted_.x[k] = r.x[i], sorted_.y[k] = r.y[i], sorted_.z[k] = r.z[i], sorted_radius_[k] = p.radius[i];
+    sorted_.x[k] = r.x[i], sorted_.y[k] = r.y[i], sorted_.z[k] = r.z[i];
+    sorted_reach_[k] = p.radius[i] + 0.5 * skins_[i];
   }
   offsets_.assign(n + 1, 0);
 #pragma omp parallel
@@ -171,7 +210,7 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
     };
     const int cell_begin = first_cell(t), cell_end = t + 1 == threads ? cells : first_cell(t + 1);
     const double *x = sorted_.x.data(), *y = sorted_.y.data(), *z = sorted_.z.data();
-    const double* radius = sorted_radius_.data();
+    const double* reach = sorted_reach_.data();
     const int nx = grid.count[0], ny = grid.count[1];
     int hx = cell_begin % nx, hy = cell_begin / nx % ny, hz = cell_begin / (nx * ny);
     auto next_cell = [&] {
@@ -203,9 +242,9 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
             const double dx = grid.minimum_image(0, x[k] - x[m]);
             const double dy = grid.minimum_image(1, y[k] - y[m]);
             const double dz = z[k] - z[m];
-            const double reach = radius[k] + radius[m] + skin_;
+            const double cut = reach[k] + reach[m];
             out[count] = cell_items_[m];
-            count += dx * dx + dy * dy + dz * dz < reach * reach;
+            count += dx * dx + dy * dy + dz * dz < cut * cut;
           }
         };
         scan(k + 1, tail_end);  // own cell: higher indices only
@@ -239,20 +278,21 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
 void NeighborList::scan_intruders(const Particles& p, const Vec3Array& r, const Grid& grid) {
   const int n = int(p.size());
   const int grains = int(p.grain_count);
+  auto reach = [&](int i) { return p.radius[i] + 0.5 * skins_[i]; };
   auto close = [&](int i, int j) {
     const double dx = grid.minimum_image(0, r.x[i] - r.x[j]);
     const double dy = grid.minimum_image(1, r.y[i] - r.y[j]);
     const double dz = r.z[i] - r.z[j];
-    const double cut = p.radius[i] + p.radius[j] + skin_;
+    const double cut = reach(i) + reach(j);
     return dx * dx + dy * dy + dz * dz < cut * cut;
   };
   std::vector<std::pair<int, int>> grain_intruder_pairs;
   intruder_offsets_.assign(n - grains + 1, 0);
   intruder_partners_.clear();
   for (int big = grains; big < n; ++big) {
-    const double reach = p.radius[big] + grid.grain_radius_max + skin_;
-    const std::vector<int> xs = grid.span(0, r.x[big], reach), ys = grid.span(1, r.y[big], reach),
-                           zs = grid.span(2, r.z[big], reach);
+    const double far = reach(big) + grid.reach_max;
+    const std::vector<int> xs = grid.span(0, r.x[big], far), ys = grid.span(1, r.y[big], far),
+                           zs = grid.span(2, r.z[big], far);
     for (int cz : zs)
       for (int cy : ys)
         for (int cx : xs) {
@@ -277,11 +317,13 @@ void NeighborList::scan_intruders(const Particles& p, const Vec3Array& r, const 
 
 // In SIMD lanes: min and max are exact, so any grouping gives the same box
 // (up to the sign of a zero, which no diagonal sees).
-SEGSWEEP_HOT_LOOP Displacement displacement(const Vec3Array& r, const Vec3Array& reference, int begin, int end,
+SEGSWEEP_HOT_LOOP Displacement displacement(const Vec3Array& r, const Vec3Array& reference,
+                                            const AlignedArray<double>& weight, int begin, int end,
                                             const std::array<double, 3>& centre) {
   const double *__restrict x = r.x.data(), *__restrict y = r.y.data(), *__restrict z = r.z.data();
   const double *__restrict x0 = reference.x.data(), *__restrict y0 = reference.y.data(),
                            *__restrict z0 = reference.z.data();
+  const double* __restrict w = weight.data();
   const double cx = centre[0], cy = centre[1], cz = centre[2];
   Displacement d;
   double largest2 = 0, centred2 = 0, low_x = d.low[0], low_y = d.low[1], low_z = d.low[2];
@@ -289,9 +331,9 @@ SEGSWEEP_HOT_LOOP Displacement displacement(const Vec3Array& r, const Vec3Array&
 #pragma omp simd reduction(max : largest2, centred2, high_x, high_y, high_z) reduction(min : low_x, low_y, low_z)
   for (int i = begin; i < end; ++i) {
     const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
-    largest2 = std::max(largest2, dx * dx + dy * dy + dz * dz);
+    largest2 = std::max(largest2, (dx * dx + dy * dy + dz * dz) * w[i]);
     const double ex = dx - cx, ey = dy - cy, ez = dz - cz;
-    centred2 = std::max(centred2, ex * ex + ey * ey + ez * ez);
+    centred2 = std::max(centred2, (ex * ex + ey * ey + ez * ez) * w[i]);
     low_x = std::min(low_x, dx), low_y = std::min(low_y, dy), low_z = std::min(low_z, dz);
     high_x = std::max(high_x, dx), high_y = std::max(high_y, dy), high_z = std::max(high_z, dz);
   }

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -99,8 +100,13 @@ Simulation::Simulation(const Scene& scene, SimulationState state)
        int(particles_.omega_derivatives.size()) == omega_derivative_count(scene_.integrator));
   if (!shaped || state.neighbor_reference.size() != particles_.size())
     throw std::invalid_argument("saved state does not match the scene's integrator and effects");
+  if (!state.neighbor_skin.empty() && state.neighbor_skin.size() != particles_.size())
+    throw std::invalid_argument("saved state holds " + std::to_string(state.neighbor_skin.size()) +
+                                " neighbour skins for " + std::to_string(particles_.size()) + " particles");
   set_force_parameters();
-  neighbors_.build(particles_, state.neighbor_reference);
+  neighbors_.build(particles_, state.neighbor_reference,
+                   state.neighbor_skin.empty() ? neighbors_.base_skins(particles_.size())
+                                               : std::move(state.neighbor_skin));
 }
 
 void Simulation::set_force_parameters() {
@@ -127,7 +133,7 @@ void Simulation::rebuild_neighbors() {
     wrap(particles_.position.x);
     wrap(particles_.position.y);
   }
-  neighbors_.build(particles_, particles_.position);
+  neighbors_.build(particles_, particles_.position, neighbors_.skins_for(particles_));
   centre_ = {};
 }
 
@@ -195,7 +201,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       balance_.block(n, omp_get_thread_num(), omp_get_num_threads(), begin, end);
       integrator.template predict<E::rotation>(q, begin, end);
       domains_[omp_get_thread_num()].moved[0] =
-          displacement(particles_.position, neighbors_.reference(), begin, end, centre_);
+          displacement(particles_.position, neighbors_.reference(), neighbors_.weights(), begin, end, centre_);
 #pragma omp master
       used_threads = omp_get_num_threads();
     }
@@ -242,7 +248,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
           d.moved[parity] = {};
         } else {
           integrator.template correct<E::rotation, true>(q, 0, own, acceleration, angular);
-          d.moved[parity] = displacement(d.particles.position, d.reference, 0, own, centre);
+          d.moved[parity] = displacement(d.particles.position, d.reference, d.weight, 0, own, centre);
           d.publish(parity);
         }
         ++step;

@@ -24,6 +24,7 @@ struct SimulationState {
   Particles particles;
   std::int64_t step = 0;
   Vec3Array neighbor_reference;  // positions at the last neighbour-list build
+  AlignedArray<double> neighbor_skin;  // each particle's skin at that build; empty: the scene's skin
   // The centre the next step's displacements are measured about (see
   // NeighborList::holds): it decides when the lists are rebuilt.
   std::array<double, 3> neighbor_centre{};
@@ -47,7 +48,9 @@ class Simulation {
   double time() const { return double(step_) * scene_.time_step; }
   WallMotion wall() const;
   const NeighborList& neighbors() const { return neighbors_; }
-  SimulationState state() const { return {particles_, step_, neighbors_.reference(), centre_}; }
+  SimulationState state() const {
+    return {particles_, step_, neighbors_.reference(), neighbors_.skins(), centre_};
+  }
 
  private:
   template <class Integrator, class E>

@@ -106,6 +106,7 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
   reference.x.assign(at_build.x.begin() + begin, at_build.x.begin() + end);
   reference.y.assign(at_build.y.begin() + begin, at_build.y.begin() + end);
   reference.z.assign(at_build.z.begin() + begin, at_build.z.begin() + end);
+  weight.assign(lists.weights().begin() + begin, lists.weights().begin() + end);
   moved[0] = moved[1] = {};
   stride_ = rotation ? 9 : 6;
   for (auto& box : outbox_) box.resize(exported_.size() * stride_);

@@ -56,6 +56,7 @@ class ThreadDomain {
   ContactData contacts;
   Vec3Array acceleration, angular_acceleration;
   Vec3Array reference;    // the block's positions at the neighbour build
+  AlignedArray<double> weight;  // and its displacements' weights (NeighborList::weights)
   Displacement moved[2];  // since the build, at the last two steps (by parity)
 
  private:

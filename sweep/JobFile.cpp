@@ -144,6 +144,7 @@ void write_checkpoint(const Node& root, const SimulationState& state) {
   group.write_attribute("omega_derivative_count", std::int64_t(p.omega_derivatives.size()));
   for (const auto& [name, values] : p.arrays()) group.write_array(name, *values, Extent::fixed);
   write_vec3(group, "neighbor_reference", state.neighbor_reference);
+  if (!state.neighbor_skin.empty()) group.write_array("neighbor_skin", state.neighbor_skin, Extent::fixed);
   group.write_array("neighbor_centre", std::vector<double>(state.neighbor_centre.begin(), state.neighbor_centre.end()),
                     Extent::fixed);
 }
@@ -169,6 +170,13 @@ SimulationState read_checkpoint(const Node& root) {
   if (group.read_int_attribute("rotating") != 0) p.omega.resize(1);
   for (auto& [name, values] : p.arrays()) *values = group.read_array<double, AlignedArray<double>>(name);
   state.neighbor_reference = read_vec3(group, "neighbor_reference");
+  if (group.has("neighbor_skin")) {
+    state.neighbor_skin = group.read_array<double, AlignedArray<double>>("neighbor_skin");
+    if (state.neighbor_skin.size() != state.neighbor_reference.size())
+      throw hdf5::Error(group.where().file, group.inside("neighbor_skin").object + " holds " +
+                                                std::to_string(state.neighbor_skin.size()) + " values, expected " +
+                                                std::to_string(state.neighbor_reference.size()) + " (one per particle)");
+  }
   if (group.has("neighbor_centre")) {
     const std::vector<double> centre = group.read_array<double>("neighbor_centre");
     if (centre.size() != 3)

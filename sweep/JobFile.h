@@ -20,6 +20,9 @@
 //                        rotating, position_derivative_count, omega_derivative_count
 //   /checkpoint/<array>  every array of Particles::arrays() by its name, float64
 //   /checkpoint/neighbor_reference_{x,y,z}
+//   /checkpoint/neighbor_skin     each particle's skin at that build (files
+//                        written before it existed lack it: every skin the
+//                        scene's, as they were built)
 //   /checkpoint/neighbor_centre   3 values (files written before it existed
 //                        lack it and resume with the centre at zero)
 

@@ -35,7 +35,7 @@ Particles settled_bed(const ResultsTree& tree, const Job& job) {
   nlohmann::json parameters = job.parameters["scene"];
   parameters["settled"] = {{"time", bed.time}, {"quiet", bed.quiet},
                            {"kinetic_energy_per_grain", bed.kinetic_energy_per_grain}};
-  write_state_file(file, SimulationState{bed.particles, 0, bed.particles.position}, parameters);
+  write_state_file(file, SimulationState{bed.particles, 0, bed.particles.position, {}, {}}, parameters);
   return bed.particles;
 }
 

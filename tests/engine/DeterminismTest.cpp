@@ -186,69 +186,111 @@ TEST_F(NeighborLists, TrajectoryDoesNotDependOnTheSkin) {
   EXPECT_GT(a.neighbors().builds(), b.neighbors().builds() + 2);  // the schedules did differ
 }
 
-// Every pair closer than R_i + R_j + skin is listed once, across periodic
-// sides too, and each particle's neighbours come in ascending index: the
-// force loop can miss no contact, and sums in a fixed order. Brute force on
-// grains scattered through boxes three and five cells across (where the
-// rows of cells a grain scans wrap), with an intruder reaching across the box.
+// Every pair closer than R_i + R_j + (s_i + s_j)/2 is listed once, across
+// periodic sides too, and each particle's neighbours come in ascending index:
+// the force loop can miss no contact, and sums in a fixed order. Brute force
+// on grains scattered through boxes three and five cells across (where the
+// rows of cells a grain scans wrap), with an intruder reaching across the
+// box; every skin the base one, or each grain's anywhere in the room its cell
+// leaves it (NeighborList::skins_for).
 TEST_F(NeighborLists, ListEveryPairWithinReachOnceInAscendingOrder) {
   const double skin = 2.5e-4, radius_max = 1e-3;
   for (const double cells_across : {3.0, 5.0}) {
     for (const bool periodic : {true, false}) {
-      SCOPED_TRACE(std::to_string(cells_across) + " cells across, periodic " + std::to_string(periodic));
-      const double side = cells_across * (2 * radius_max + skin);
-      Random random(17);
-      Particles p;
-      for (int k = 0; k < int(45 * cells_across * cells_across); ++k)  // the same density in each box
-        p.add(random.uniform(0.5e-3, radius_max), 2500, random.uniform(-side / 2, side / 2),
-              random.uniform(-side / 2, side / 2), random.uniform(0, 0.027));
-      p.grain_count = p.size();
-      p.add(2.5e-3, 2500, 0, 0, side);
-      NeighborList list(skin, periodic ? side : 0.0);
-      list.build(p, p.position);
+      for (const bool varied : {false, true}) {
+        SCOPED_TRACE(std::to_string(cells_across) + " cells across, periodic " + std::to_string(periodic) +
+                     ", varied skins " + std::to_string(varied));
+        const double side = cells_across * (2 * radius_max + skin);
+        Random random(17);
+        Particles p;
+        for (int k = 0; k < int(45 * cells_across * cells_across); ++k)  // the same density in each box
+          p.add(random.uniform(0.5e-3, radius_max), 2500, random.uniform(-side / 2, side / 2),
+                random.uniform(-side / 2, side / 2), random.uniform(0, 0.027));
+        p.grain_count = p.size();
+        p.add(2.5e-3, 2500, 0, 0, side);
+        p.radius[0] = radius_max;  // the largest grain the room is measured from
+        NeighborList list(skin, periodic ? side : 0.0);
+        AlignedArray<double> skins = list.base_skins(p.size());
+        if (varied)
+          for (std::size_t i = 0; i < p.grain_count; ++i) skins[i] += random.uniform() * 2 * (radius_max - p.radius[i]);
+        list.build(p, p.position, skins);
 
-      const int n = int(p.size());
-      std::vector<std::vector<int>> expected(n);
-      for (int i = 0; i < n; ++i)
-        for (int j = i + 1; j < n; ++j) {
-          double dx = p.position.x[i] - p.position.x[j], dy = p.position.y[i] - p.position.y[j];
-          if (periodic) dx = minimum_image(dx, side), dy = minimum_image(dy, side);
-          const double dz = p.position.z[i] - p.position.z[j], reach = p.radius[i] + p.radius[j] + skin;
-          if (dx * dx + dy * dy + dz * dz < reach * reach) expected[i].push_back(j), expected[j].push_back(i);
+        const int n = int(p.size());
+        std::vector<std::vector<int>> expected(n);
+        for (int i = 0; i < n; ++i)
+          for (int j = i + 1; j < n; ++j) {
+            double dx = p.position.x[i] - p.position.x[j], dy = p.position.y[i] - p.position.y[j];
+            if (periodic) dx = minimum_image(dx, side), dy = minimum_image(dy, side);
+            const double dz = p.position.z[i] - p.position.z[j];
+            const double reach = (p.radius[i] + 0.5 * skins[i]) + (p.radius[j] + 0.5 * skins[j]);
+            if (dx * dx + dy * dy + dz * dz < reach * reach) expected[i].push_back(j), expected[j].push_back(i);
+          }
+        for (auto& neighbours : expected) std::sort(neighbours.begin(), neighbours.end());
+
+        std::set<std::pair<int, int>> listed;
+        for (int i = 0; i < n; ++i)
+          for (int e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e)
+            EXPECT_TRUE(listed.insert(std::minmax(i, list.partners()[e])).second) << i << " " << list.partners()[e];
+        std::size_t expected_pairs = 0;
+        for (int i = 0; i < n; ++i) {
+          const std::vector<int> full(list.neighbors().begin() + list.neighbor_offsets()[i],
+                                      list.neighbors().begin() + list.neighbor_offsets()[i + 1]);
+          EXPECT_EQ(full, expected[i]) << "particle " << i;
+          expected_pairs += expected[i].size();
         }
-      for (auto& neighbours : expected) std::sort(neighbours.begin(), neighbours.end());
-
-      std::set<std::pair<int, int>> listed;
-      for (int i = 0; i < n; ++i)
-        for (int e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e)
-          EXPECT_TRUE(listed.insert(std::minmax(i, list.partners()[e])).second) << i << " " << list.partners()[e];
-      std::size_t expected_pairs = 0;
-      for (int i = 0; i < n; ++i) {
-        const std::vector<int> full(list.neighbors().begin() + list.neighbor_offsets()[i],
-                                    list.neighbors().begin() + list.neighbor_offsets()[i + 1]);
-        EXPECT_EQ(full, expected[i]) << "particle " << i;
-        expected_pairs += expected[i].size();
+        EXPECT_EQ(2 * listed.size(), expected_pairs);
+        EXPECT_GT(expected_pairs, std::size_t(4 * n));  // a dense enough scatter to test anything
       }
-      EXPECT_EQ(2 * listed.size(), expected_pairs);
-      EXPECT_GT(expected_pairs, std::size_t(4 * n));  // a dense enough scatter to test anything
     }
   }
+}
+
+// No gravity, no walls, no shaking: grains in free flight.
+Scene free_flight() {
+  Scene scene;
+  scene.container.kind = ContainerKind::open;
+  scene.switches.gravity = false;
+  scene.switches.vibration = false;
+  scene.bed.intruders.clear();
+  return scene;
+}
+
+// 64 grains of 1 mm radius at rest, 2.5 mm apart, 0.1 m up.
+Particles cube_of_grains() {
+  Particles cube;
+  for (int ix = 0; ix < 4; ++ix)
+    for (int iy = 0; iy < 4; ++iy)
+      for (int iz = 0; iz < 4; ++iz) cube.add(1e-3, 2000, 2.5e-3 * ix, 2.5e-3 * iy, 0.1 + 2.5e-3 * iz);
+  cube.grain_count = cube.size();
+  return cube;
+}
+
+// A small grain flying past a bed at rest takes, among the fastest tenth,
+// the widest skin its cell allows, s + 2 (R_max − R) = 5 s: it crosses 20
+// base skins in eight builds, where the base skin would take forty.
+TEST_F(NeighborLists, FastGrainTakesAWiderSkin) {
+  const Scene scene = free_flight();
+  Particles bed = cube_of_grains();
+  bed.add(0.5e-3, 2000, -5e-3, 0, 0.1);
+  bed.grain_count = bed.size();
+  bed.velocity.x.back() = -1.0;  // away from the bed
+  const std::int64_t steps = std::llround(20 * scene.skin / scene.time_step);
+
+  Simulation flight(scene, bed);
+  const double room = scene.skin + 2 * (1e-3 - 0.5e-3);
+  EXPECT_EQ(flight.neighbors().skins().back(), room);
+  flight.advance(steps);
+  EXPECT_LT(bed.position.x.back() - flight.particles().position.x.back(), 20.01 * scene.skin);
+  EXPECT_GT(bed.position.x.back() - flight.particles().position.x.back(), 19.99 * scene.skin);
+  EXPECT_LE(flight.neighbors().builds(), 1 + 20 * scene.skin / (room / 2) + 1);
 }
 
 // A cube of grains in free flight, 2.5 mm apart, crossing 40 skins: moving as
 // one body it keeps its first lists; with one grain sent towards its
 // neighbour it must rebuild before they can meet.
 TEST_F(NeighborLists, BodyMovingAsOneKeepsItsLists) {
-  Scene scene;
-  scene.container.kind = ContainerKind::open;
-  scene.switches.gravity = false;
-  scene.switches.vibration = false;
-  scene.bed.intruders.clear();
-  Particles cube;
-  for (int ix = 0; ix < 4; ++ix)
-    for (int iy = 0; iy < 4; ++iy)
-      for (int iz = 0; iz < 4; ++iz) cube.add(1e-3, 2000, 2.5e-3 * ix, 2.5e-3 * iy, 0.1 + 2.5e-3 * iz);
-  cube.grain_count = cube.size();
+  const Scene scene = free_flight();
+  Particles cube = cube_of_grains();
   for (std::size_t i = 0; i < cube.size(); ++i)
     cube.velocity.x[i] = 0.6, cube.velocity.y[i] = -0.3, cube.velocity.z[i] = 1.5;
   const std::int64_t steps = std::int64_t(41 * scene.skin / (1.5 * scene.time_step));

@@ -11,6 +11,7 @@
 #include <random>
 #include <sstream>
 #include <unistd.h>
+#include <vector>
 
 #include "Hdf5.h"
 #include "JobFile.h"
@@ -61,6 +62,7 @@ SimulationState gear_state(bool rotating) {
   }
   SimulationState state{p, 123456789012, {}, {}};
   fill_random(state.neighbor_reference, n, rng, 1e-2);
+  for (std::size_t i = 0; i < n; ++i) state.neighbor_skin.push_back(2.5e-4 * (1 + double(i)));
   std::uniform_real_distribution<double> centre(-1e-4, 1e-4);
   for (double& c : state.neighbor_centre) c = centre(rng);
   return state;
@@ -115,6 +117,7 @@ TEST_F(JobFileTest, RotatingGearStateRestoresBitwise) {
   EXPECT_TRUE(bitwise_equal(back.checkpoint->particles, record.checkpoint->particles));
   EXPECT_EQ(back.checkpoint->step, record.checkpoint->step);
   EXPECT_EQ(back.checkpoint->neighbor_reference, record.checkpoint->neighbor_reference);
+  EXPECT_EQ(back.checkpoint->neighbor_skin, record.checkpoint->neighbor_skin);
   EXPECT_EQ(back.checkpoint->neighbor_centre, record.checkpoint->neighbor_centre);
   EXPECT_EQ(back.checkpoint->particles.position_derivatives.size(), 3u);
   EXPECT_EQ(back.checkpoint->particles.omega_derivatives.size(), 4u);
@@ -311,6 +314,16 @@ TEST_F(JobFileTest, OtherSchemaIsForeign) {
   EXPECT_NE(message.find("schema version 2"), std::string::npos) << message;
 }
 
+// A 1-D dataset `name` of `type` holding `values`, in `group`.
+template <class T>
+void add_dataset(hid_t group, const char* name, hid_t type, const std::vector<T>& values) {
+  const hsize_t size = values.size();
+  const hid_t space = H5Screate_simple(1, &size, nullptr);
+  const hid_t dataset = H5Dcreate2(group, name, type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Dwrite(dataset, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
+  H5Dclose(dataset), H5Sclose(space);
+}
+
 // Edits an existing job file in place, as a damaged or hand-made file would be.
 void edit_checkpoint(const fs::path& path, const std::function<void(hid_t)>& edit) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
@@ -328,17 +341,28 @@ TEST_F(JobFileTest, MissingArrayIsAnIncompleteCheckpoint) {
   EXPECT_NE(message.find("/checkpoint/omega_d4_z"), std::string::npos) << message;
 }
 
+// A checkpoint written before skins were saved was built with the base skin
+// for all, which an empty neighbor_skin restores; one skin short is refused.
+TEST_F(JobFileTest, NeighbourSkinsAreOptionalButWhole) {
+  write_job_file(job(), some_record(0));
+  edit_checkpoint(job(), [](hid_t group) { H5Ldelete(group, "neighbor_skin", H5P_DEFAULT); });
+  const JobRecord before = read_job_file(job());
+  ASSERT_TRUE(before.checkpoint);
+  EXPECT_TRUE(before.checkpoint->neighbor_skin.empty());
+
+  edit_checkpoint(job(), [](hid_t group) {
+    add_dataset(group, "neighbor_skin", H5T_NATIVE_DOUBLE, std::vector<double>(4, 2.5e-4));  // of 5 particles
+  });
+  const std::string message = message_of([&] { read_job_file(job()); });
+  EXPECT_NE(message.find("/checkpoint/neighbor_skin"), std::string::npos) << message;
+  EXPECT_NE(message.find("expected 5 (one per particle)"), std::string::npos) << message;
+}
+
 TEST_F(JobFileTest, SinglePrecisionArrayIsRefused) {
   write_job_file(job(), some_record(0));
   edit_checkpoint(job(), [](hid_t group) {
     H5Ldelete(group, "position_x", H5P_DEFAULT);
-    const hsize_t size = 5;
-    const float values[5] = {};
-    const hid_t space = H5Screate_simple(1, &size, nullptr);
-    const hid_t dataset = H5Dcreate2(group, "position_x", H5T_NATIVE_FLOAT, space, H5P_DEFAULT, H5P_DEFAULT,
-                                     H5P_DEFAULT);
-    H5Dwrite(dataset, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, values);
-    H5Dclose(dataset), H5Sclose(space);
+    add_dataset(group, "position_x", H5T_NATIVE_FLOAT, std::vector<float>(5));
   });
   const std::string message = message_of([&] { read_job_file(job()); });
   EXPECT_NE(message.find("/checkpoint/position_x"), std::string::npos) << message;
@@ -362,6 +386,7 @@ TEST_F(JobFileTest, StateFileRoundTrip) {
   EXPECT_EQ(back.particles, state.particles);
   EXPECT_EQ(back.step, state.step);
   EXPECT_EQ(back.neighbor_reference, state.neighbor_reference);
+  EXPECT_EQ(back.neighbor_skin, state.neighbor_skin);
   EXPECT_EQ(back.neighbor_centre, state.neighbor_centre);
   EXPECT_EQ(read_job_file(bed).parameters, (nlohmann::json{{"grains", 4}}));
 
