@@ -8,7 +8,6 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
-#include <string>
 #include <utility>
 #include <vector>
 
@@ -100,9 +99,6 @@ Simulation::Simulation(const Scene& scene, SimulationState state)
        int(particles_.omega_derivatives.size()) == omega_derivative_count(scene_.integrator));
   if (!shaped || state.neighbor_reference.size() != particles_.size())
     throw std::invalid_argument("saved state does not match the scene's integrator and effects");
-  if (!state.neighbor_skin.empty() && state.neighbor_skin.size() != particles_.size())
-    throw std::invalid_argument("saved state holds " + std::to_string(state.neighbor_skin.size()) +
-                                " neighbour skins for " + std::to_string(particles_.size()) + " particles");
   set_force_parameters();
   neighbors_.build(particles_, state.neighbor_reference,
                    state.neighbor_skin.empty() ? neighbors_.base_skins(particles_.size())
