@@ -98,10 +98,15 @@ AlignedArray<double> NeighborList::skins_for(const Particles& p) const {
   std::nth_element(ranked.begin(), next, ranked.end());
   const double next2 = *next;
   const double radius_max = *std::max_element(p.radius.begin(), p.radius.begin() + grains);
+  const double reach_max = radius_max + 0.5 * skin_;
   for (int i = 0; i < grains; ++i)
     if (speed2[i] > next2) {
       const double room = skin_ + 2 * (radius_max - p.radius[i]);
-      skins[i] = next2 > 0 ? std::min(room, skin_ * std::sqrt(speed2[i] / next2)) : room;
+      double& s = skins[i];
+      s = next2 > 0 ? std::min(room, skin_ * std::sqrt(speed2[i] / next2)) : room;
+      // Not one rounding beyond the largest grain's reach: the cells, and a
+      // periodic box's count of them, stay exactly those of the base skin.
+      while (p.radius[i] + 0.5 * s > reach_max) s = std::nextafter(s, 0.0);
     }
   return skins;
 }

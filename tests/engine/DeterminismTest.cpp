@@ -211,8 +211,9 @@ TEST_F(NeighborLists, ListEveryPairWithinReachOnceInAscendingOrder) {
         p.radius[0] = radius_max;  // the largest grain the room is measured from
         NeighborList list(skin, periodic ? side : 0.0);
         AlignedArray<double> skins = list.base_skins(p.size());
-        if (varied)
-          for (std::size_t i = 0; i < p.grain_count; ++i) skins[i] += random.uniform() * 2 * (radius_max - p.radius[i]);
+        if (varied)  // a third of the grains take all their room (a box three cells across must still hold three)
+          for (std::size_t i = 0; i < p.grain_count; ++i)
+            skins[i] += (i % 3 ? random.uniform() : 1.0) * 2 * (radius_max - p.radius[i]);
         list.build(p, p.position, skins);
 
         const int n = int(p.size());
