@@ -117,18 +117,21 @@ void NeighborList::build(const Particles& p, const Vec3Array& r, AlignedArray<do
   if (skins.size() != p.size())
     throw std::invalid_argument("neighbour lists need a skin for each of the " + std::to_string(n) + " particles, got " +
                                 std::to_string(skins.size()));
-  // Below the base skin, the displacements' spread would no longer bound a pair's approach.
-  for (int i = 0; i < n; ++i)
-    if (!(skins[i] >= skin_) || !std::isfinite(skins[i]))
-      throw std::invalid_argument("particle " + std::to_string(i) + "'s neighbour skin " + std::to_string(skins[i]) +
-                                  " m is not a finite skin of at least the base skin, " + std::to_string(skin_) + " m");
   skins_ = std::move(skins);
-  weights_.resize(n);
-  for (int i = 0; i < n; ++i) weights_[i] = (skin_ / skins_[i]) * (skin_ / skins_[i]);
+  weights_.resize(n), reach_.resize(n);
+  for (int i = 0; i < n; ++i) {
+    const double s = skins_[i];
+    // Below the base skin, the displacements' spread would no longer bound a pair's approach.
+    if (!(s >= skin_) || !std::isfinite(s))
+      throw std::invalid_argument("particle " + std::to_string(i) + "'s neighbour skin " + std::to_string(s) +
+                                  " m is not a finite skin of at least the base skin, " + std::to_string(skin_) + " m");
+    weights_[i] = (skin_ / s) * (skin_ / s);
+    reach_[i] = p.radius[i] + 0.5 * s;
+  }
 
   Grid grid;
   grid.side = side_;
-  for (int i = 0; i < grains; ++i) grid.reach_max = std::max(grid.reach_max, p.radius[i] + 0.5 * skins_[i]);
+  grid.reach_max = grains ? *std::max_element(reach_.begin(), reach_.begin() + grains) : 0;
   grid.cell = 2 * grid.reach_max;
   if (side_ > 0) {
     const int across = int(std::floor(side_ / grid.cell));
@@ -196,8 +199,7 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
   sorted_reach_.resize(grains);
   for (int k = 0; k < grains; ++k) {
     const int i = cell_items_[k];
-    sorted_.x[k] = r.x[i], sorted_.y[k] = r.y[i], sorted_.z[k] = r.z[i];
-    sorted_reach_[k] = p.radius[i] + 0.5 * skins_[i];
+    sorted_.x[k] = r.x[i], sorted_.y[k] = r.y[i], sorted_.z[k] = r.z[i], sorted_reach_[k] = reach_[i];
   }
   offsets_.assign(n + 1, 0);
 #pragma omp parallel
@@ -283,19 +285,18 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
 void NeighborList::scan_intruders(const Particles& p, const Vec3Array& r, const Grid& grid) {
   const int n = int(p.size());
   const int grains = int(p.grain_count);
-  auto reach = [&](int i) { return p.radius[i] + 0.5 * skins_[i]; };
   auto close = [&](int i, int j) {
     const double dx = grid.minimum_image(0, r.x[i] - r.x[j]);
     const double dy = grid.minimum_image(1, r.y[i] - r.y[j]);
     const double dz = r.z[i] - r.z[j];
-    const double cut = reach(i) + reach(j);
+    const double cut = reach_[i] + reach_[j];
     return dx * dx + dy * dy + dz * dz < cut * cut;
   };
   std::vector<std::pair<int, int>> grain_intruder_pairs;
   intruder_offsets_.assign(n - grains + 1, 0);
   intruder_partners_.clear();
   for (int big = grains; big < n; ++big) {
-    const double far = reach(big) + grid.reach_max;
+    const double far = reach_[big] + grid.reach_max;
     const std::vector<int> xs = grid.span(0, r.x[big], far), ys = grid.span(1, r.y[big], far),
                            zs = grid.span(2, r.z[big], far);
     for (int cz : zs)

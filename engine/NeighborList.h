@@ -124,6 +124,7 @@ class NeighborList {
   std::vector<int> intruder_offsets_, intruder_partners_;
   Vec3Array reference_;
   AlignedArray<double> skins_, weights_;
+  std::vector<double> reach_;  // R + s/2 per particle: a pair is listed within the sum of its two
   long builds_ = 0;
 };
 
