@@ -1,6 +1,6 @@
 #pragma once
-// Where the bed is cut into the threads' contiguous blocks. Each thread's
-// share follows its measured speed: the two cores of a cloud VM were seen to
+// How much of the bed each thread's domain takes (DomainPartition cuts it
+// into slabs of these shares). Each thread's share follows its measured speed: the two cores of a cloud VM were seen to
 // differ by 20–35 % for hours, and with equal blocks the faster thread waited
 // at every barrier for the slower one. The cut changes no bit: a thread
 // computes what it would on the shared arrays, in the same order
@@ -11,7 +11,7 @@
 // particles' the speeds are off, but the only fixed point is still equal busy
 // times. It moves half way at a time, so that one noisy region does not swing
 // it, and the cut follows only once a boundary would move by 1 % of the bed:
-// a block that stays the same keeps its state over a neighbour build
+// a domain whose members stay keeps its state over a neighbour build
 // (ThreadDomain::leave).
 
 #include <algorithm>
@@ -23,8 +23,9 @@ namespace segsweep {
 
 class BlockBalance {
  public:
-  // Particles begin..end of `n` for `thread` of a team of `threads`; the
-  // same for every thread between two rebalance() calls.
+  // Places begin..end of `n` (in DomainPartition's order along its axis)
+  // for `thread` of a team of `threads`; the same for every thread between
+  // two rebalance() calls.
   void block(int n, int thread, int threads, int& begin, int& end) const {
     begin = edge(cut_, n, thread, threads), end = edge(cut_, n, thread + 1, threads);
   }
@@ -36,10 +37,11 @@ class BlockBalance {
   void record(int thread, double busy, int particles) {
     cost_[thread] = particles > 0 && busy > 0 ? busy / particles : 0.0;
   }
-  // By one thread, once every thread has recorded; `n` particles.
-  void rebalance(int n, int threads) {
-    if (threads < 2 || threads > int(cost_.size())) return;
-    if (std::any_of(cost_.begin(), cost_.begin() + threads, [](double c) { return c <= 0; })) return;
+  // By one thread, once every thread has recorded; `n` particles. Whether
+  // the cut moved.
+  bool rebalance(int n, int threads) {
+    if (threads < 2 || threads > int(cost_.size())) return false;
+    if (std::any_of(cost_.begin(), cost_.begin() + threads, [](double c) { return c <= 0; })) return false;
     if (int(estimate_.size()) != threads) estimate_.assign(threads, 1.0 / threads), cut_ = estimate_;
     double speeds = 0;
     for (int t = 0; t < threads; ++t) speeds += 1 / cost_[t];
@@ -56,8 +58,9 @@ class BlockBalance {
     for (int t = 1; t < threads; ++t)
       if (std::abs(edge(estimate_, n, t, threads) - edge(cut_, n, t, threads)) > n / 100) {
         cut_ = estimate_;
-        return;
+        return true;
       }
+    return false;
   }
 
  private:

@@ -51,33 +51,37 @@ struct ListView {
 // The pairs a domain computes, fixed between neighbour builds, and each
 // step's contacts.
 //
-// Each contact is computed once, by one of its bodies: a pair of the block's
-// own particles by the lower index, a pair with a ghost by the block's
-// particle. A list runs, in ascending index of the whole bed: ghosts below
-// the block, the block's lower particles (their contacts are computed by
-// them), its higher ones, ghosts above. The partner takes the force negated,
-// which is the force computed from its own side to the last bit (every term
-// changes sign exactly, and n × S is the same).
+// Each contact is computed once, by one of its bodies: a pair of the
+// domain's own particles by the lower local index, a pair with a ghost by the
+// domain's particle. The partner takes the force negated, which is the force
+// computed from its own side to the last bit (every term changes sign
+// exactly, and n × S is the same). A particle sums its contacts in its
+// list's order, ascending in the whole bed, whichever body computed them.
 //
-// The pairs of the block's own particles come first, then those with ghosts:
-// the own ones need nothing from other threads, so a thread finds and
+// The pairs of the domain's own particles come first, then those with
+// ghosts: the own ones need nothing from other threads, so a thread finds and
 // computes them while the ghosts' states are on their way.
 struct ContactData {
   // Per computed pair: the bodies, Y_ij, m_ij and (R_i + R_j)², in contact
-  // below it. The own pairs from 0 to ghost_begin[0], in list order of their
-  // computing particle; then the ghost pairs, likewise.
+  // below it. The own pairs from 0 to own_pairs(), then the ghost pairs,
+  // each in list order of their computing particle.
   std::vector<int> pair_particle, pair_partner;
   std::vector<double> stiffness, reduced_mass, reach2;
-  // Per particle: its own pairs from own_begin, its pairs with ghosts below
-  // the block from ghost_begin, above it from ghost_mid; where its contacts
-  // computed by lower partners go.
-  std::vector<int> own_begin, ghost_begin, ghost_mid, incoming_begin;
+  // How a particle finds its contacts in list order: its own pairs from
+  // own_begin, after its contacts computed by lower partners, which each step
+  // collects from incoming_begin. A particle with ghosts in its list, whose
+  // indices interleave with the domain's in the bed, goes by entry instead:
+  // per list entry, the pair it names, h if its particle computes it, ~h if
+  // the partner does.
+  std::vector<int> own_begin, incoming_begin, incoming, incoming_count;
+  std::vector<int> entry_pair;
+  std::vector<char> reads_ghosts;  // per particle
   // Each step: the pairs in contact, compacted, with the force on the
   // computing particle and n × S (the force kernel runs over contacts only, in
-  // SIMD lanes); per pair the contacts before it; per particle its contacts
-  // computed by lower partners, in list order.
-  std::vector<int> contact_pair, contacts_before, incoming, incoming_count;
-  std::vector<int> touching;  // per particle, scratch of the sum pass
+  // SIMD lanes); per pair the contacts before it (pair h is in contact when
+  // contacts_before[h + 1] exceeds contacts_before[h]).
+  std::vector<int> contact_pair, contacts_before;
+  std::vector<int> touching;  // per particle and ghost, scratch of the sum pass
   Vec3Array contact_force, contact_moment;
   // Each step: the particles that may touch the floor, the lateral wall, in
   // ascending order, with their wall contacts' force, n × S and whether they
@@ -85,14 +89,14 @@ struct ContactData {
   std::vector<int> floor_particle, lateral_particle, floor_touching, lateral_touching, floor_flag, lateral_flag;
   Vec3Array floor_force, floor_moment, lateral_force, lateral_moment;
 
-  int own_pairs() const { return ghost_begin.empty() ? 0 : ghost_begin[0]; }
+  int own_pairs() const { return own_pairs_; }
   int pairs() const { return int(pair_particle.size()); }
+  bool ghosts() const { return pairs() > own_pairs(); }
 
   void prepare(const Particles& p, ListView list, const ForceParameters& k, bool rotation) {
     const int n = list.count;
     const int *offsets = list.offsets, *neighbors = list.neighbors;
     pair_particle.clear(), pair_partner.clear(), stiffness.clear(), reduced_mass.clear(), reach2.clear();
-    own_begin.resize(n + 1), ghost_begin.resize(n + 1), ghost_mid.resize(n), incoming_begin.resize(n);
     auto add = [&](int i, int j) {
       pair_particle.push_back(i), pair_partner.push_back(j);
       stiffness.push_back(contact::hertz_stiffness(k.grain.modulus, k.inv_radius[i], k.inv_radius[j]));
@@ -101,27 +105,23 @@ struct ContactData {
       reach2.push_back(reach * reach);
     };
     int lower_pairs = 0;
+    own_begin.resize(n + 1), incoming_begin.resize(n), reads_ghosts.assign(n, 0);
     for (int i = 0; i < n; ++i) {
-      own_begin[i] = pairs();
-      incoming_begin[i] = lower_pairs;
+      own_begin[i] = pairs(), incoming_begin[i] = lower_pairs;
       for (int e = offsets[i]; e < offsets[i + 1]; ++e) {
         const int j = neighbors[e];
         if (j < i) ++lower_pairs;
         else if (j < n) add(i, j);
       }
     }
-    own_begin[n] = pairs();
-    for (int i = 0; i < n; ++i) {
-      ghost_begin[i] = pairs();
-      int e = offsets[i];
-      for (; e < offsets[i + 1] && neighbors[e] >= n; ++e) add(i, neighbors[e]);
-      ghost_mid[i] = pairs();
-      for (; e < offsets[i + 1]; ++e)
-        if (neighbors[e] >= n) add(i, neighbors[e]);
-    }
-    ghost_begin[n] = pairs();
+    own_pairs_ = own_begin[n] = pairs();
+    for (int i = 0; i < n; ++i)
+      for (int e = offsets[i]; e < offsets[i + 1]; ++e)
+        if (neighbors[e] >= n) add(i, neighbors[e]), reads_ghosts[i] = 1;
+    if (ghosts()) name_entries(list);
+    incoming.resize(lower_pairs), incoming_count.resize(n);
     contact_pair.resize(pairs()), contacts_before.assign(pairs() + 1, 0);
-    incoming.resize(lower_pairs), incoming_count.resize(n), touching.resize(n);
+    touching.resize(p.size());
     floor_particle.resize(n), lateral_particle.resize(n), floor_touching.resize(n), lateral_touching.resize(n);
     floor_flag.resize(n), lateral_flag.resize(n);
     // Written each step before they are read: grown, never cleared.
@@ -133,6 +133,33 @@ struct ContactData {
     contact_force.resize(pairs());
     if (rotation) contact_moment.resize(pairs());
   }
+
+ private:
+  // Pairs were added in list order of their computing particle, the own ones
+  // first; the upper body of an own pair finds its entry for the lower one
+  // with a cursor: local order follows the bed's, so the entries it seeks
+  // ascend as the lower bodies do.
+  void name_entries(ListView list) {
+    const int n = list.count;
+    const int *offsets = list.offsets, *neighbors = list.neighbors;
+    entry_pair.resize(offsets[n]);
+    std::vector<int> cursor(offsets, offsets + n);
+    int own = 0, ghost = own_pairs_;
+    for (int i = 0; i < n; ++i)
+      for (int e = offsets[i]; e < offsets[i + 1]; ++e) {
+        const int j = neighbors[e];
+        if (j > i && j < n) {
+          while (neighbors[cursor[j]] != i) ++cursor[j];
+          entry_pair[cursor[j]++] = ~own;
+          entry_pair[e] = own++;
+        }
+      }
+    for (int i = 0; i < n; ++i)
+      for (int e = offsets[i]; e < offsets[i + 1]; ++e)
+        if (neighbors[e] >= n) entry_pair[e] = ghost++;
+  }
+
+  int own_pairs_ = 0;
 };
 
 namespace detail {
@@ -245,8 +272,8 @@ SEGSWEEP_HOT_LOOP void contact_forces(const Particles& p, const ForceParameters&
   }
 }
 
-// Each block partner learns its contacts, in ascending index of the body that
-// computed them (its list order). Only own pairs have a block partner.
+// Each own partner learns its contacts, in ascending index of the body that
+// computed them (its list order).
 inline void collect_incoming(ContactData& data, int n) {
   const int* __restrict partner = data.pair_partner.data();
   const int* __restrict contact_pair = data.contact_pair.data();
@@ -311,23 +338,21 @@ SEGSWEEP_HOT_LOOP void wall_forces(const Particles& p, const ForceParameters& k,
 // nothing at a given step: a first loop, in SIMD lanes, gives every particle
 // the accelerations of touching nothing and flags those that may touch a wall
 // (a grain clear of the cylinder by a relative 1e-9 cannot, so it takes no
-// square root) or that receive a contact from a lower partner
-// (collect_incoming counted them); the step's contacts flag the bodies that
-// computed them; the wall contacts are computed in SIMD lanes over the
-// particles flagged for each wall; a last loop sums the flagged ones in full.
-// Ghosts: the domain has pairs with ghosts (a team of one has none).
+// square root) or that receive a contact from a lower partner; the step's
+// contacts flag the bodies that computed them; the wall contacts are computed
+// in SIMD lanes over the particles flagged for each wall; a last loop sums
+// the flagged ones in full. Ghosts: the domain has pairs with ghosts (a team
+// of one has none).
 template <bool Gravity, bool Rotation, bool WallFriction, bool LateralWall, bool Ghosts>
 SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForceParameters& k,
                                 ContactData& data, WallMotion wall, Vec3Array& acceleration,
                                 Vec3Array& angular_acceleration) {
   const int n = list.count;
-  // Contacts are counted at pair boundaries: a particle's contacts in a
-  // range of pairs run from before[] of its first pair to before[] of the
-  // next range's.
-  const int *__restrict before = data.contacts_before.data(), *__restrict own_begin = data.own_begin.data(),
-                        *__restrict ghost_begin = data.ghost_begin.data(), *__restrict ghost_mid = data.ghost_mid.data();
+  const int *__restrict before = data.contacts_before.data(), *__restrict own_begin = data.own_begin.data();
   const int *__restrict incoming = data.incoming.data(), *__restrict incoming_count = data.incoming_count.data();
-  const int* __restrict incoming_begin = data.incoming_begin.data();
+  const int *__restrict incoming_begin = data.incoming_begin.data(), *__restrict entry_pair = data.entry_pair.data();
+  const int* __restrict offsets = list.offsets;
+  const char* __restrict reads_ghosts = data.reads_ghosts.data();
   const double *__restrict px = p.position.x.data(), *__restrict py = p.position.y.data(),
                            *__restrict pz = p.position.z.data();
   const double *__restrict radius = p.radius.data(), *__restrict inv_mass = p.inv_mass.data(),
@@ -356,8 +381,8 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
       bx[i] = scale * 0.0, by[i] = scale * 0.0, bz[i] = scale * 0.0;
     }
   }
-  // A few dozen contacts a step flag their bodies, where counting each
-  // particle's contacts would take a gather per particle.
+  // A few dozen contacts a step flag the bodies that computed them, where
+  // counting each particle's contacts would take a gather per particle.
   const int* __restrict particle = data.pair_particle.data();
   const int* __restrict contact_pair = data.contact_pair.data();
   for (int c = 0; c < before[data.pairs()]; ++c) flagged[particle[contact_pair[c]]] = true;
@@ -375,6 +400,11 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
     wall_forces<true, WallFriction, Rotation>(p, k, wall, lateral_particle, lateral_count, data.lateral_force,
                                               data.lateral_moment, data.lateral_touching.data());
 
+  const double *__restrict cfx = data.contact_force.x.data(), *__restrict cfy = data.contact_force.y.data(),
+                           *__restrict cfz = data.contact_force.z.data();
+  const Vec3Array& contact_moment = Rotation ? data.contact_moment : data.contact_force;  // read only with rotation
+  const double *__restrict cmx = contact_moment.x.data(), *__restrict cmy = contact_moment.y.data(),
+                           *__restrict cmz = contact_moment.z.data();
   int next_floor = 0, next_lateral = 0;
   // Each wall's contacts were computed above for its particles in ascending order.
   auto add_wall = [&](int i, const int* wall_particle, int wall_count, int& next, const std::vector<int>& touching,
@@ -388,20 +418,25 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
   };
   for (int b = 0; b < count; ++b) {
     const int i = busy[b];
-    Vec3 force = Vec3::Zero(), moment = Vec3::Zero();
     // A contact a partner computed acts on i negated; n × S is the same.
+    double force_x = 0, force_y = 0, force_z = 0, moment_x = 0, moment_y = 0, moment_z = 0;
     auto add = [&](int c, bool computed_here) {
-      if (computed_here) force += load(data.contact_force, c);
-      else force -= load(data.contact_force, c);
-      if constexpr (Rotation) moment += load(data.contact_moment, c);
+      if (computed_here) force_x += cfx[c], force_y += cfy[c], force_z += cfz[c];
+      else force_x -= cfx[c], force_y -= cfy[c], force_z -= cfz[c];
+      if constexpr (Rotation) moment_x += cmx[c], moment_y += cmy[c], moment_z += cmz[c];
     };
-    const int mid = Ghosts ? before[ghost_mid[i]] : 0;
-    if constexpr (Ghosts)
-      for (int c = before[ghost_begin[i]]; c < mid; ++c) add(c, true);
-    for (int slot = incoming_begin[i]; slot < incoming_begin[i] + incoming_count[i]; ++slot) add(incoming[slot], false);
-    for (int c = before[own_begin[i]]; c < before[own_begin[i + 1]]; ++c) add(c, true);
-    if constexpr (Ghosts)
-      for (int c = mid; c < before[ghost_begin[i + 1]]; ++c) add(c, true);
+    if (Ghosts && reads_ghosts[i]) {
+      for (int e = offsets[i]; e < offsets[i + 1]; ++e) {
+        const int named = entry_pair[e];
+        const int h = named >= 0 ? named : ~named;
+        if (before[h + 1] > before[h]) add(before[h], named >= 0);
+      }
+    } else {
+      for (int slot = incoming_begin[i]; slot < incoming_begin[i] + incoming_count[i]; ++slot)
+        add(incoming[slot], false);
+      for (int c = before[own_begin[i]]; c < before[own_begin[i + 1]]; ++c) add(c, true);
+    }
+    Vec3 force(force_x, force_y, force_z), moment(moment_x, moment_y, moment_z);
 
     add_wall(i, floor_particle, floor_count, next_floor, data.floor_touching, data.floor_force, data.floor_moment,
              force, moment);
@@ -420,7 +455,7 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
 }  // namespace detail
 
 // A step's accelerations of the particles a list covers, in three phases, for
-// the effect set E. The first two read only the block's own particles, so a
+// the effect set E. The first two read only the domain's own particles, so a
 // thread runs them while the ghosts' states are on their way.
 template <class E>
 void find_own_contacts(const Particles& p, const ForceParameters& k, ContactData& data) {
@@ -445,7 +480,7 @@ void finish_accelerations(const Particles& p, ListView list, const ForceParamete
     detail::sum_pass<E::gravity, E::rotation, E::wall_friction, E::lateral_wall, decltype(ghosts)::value>(
         p, list, k, data, wall, acceleration, angular_acceleration);
   };
-  if (data.pairs() > data.own_pairs()) sum(std::true_type{});
+  if (data.ghosts()) sum(std::true_type{});
   else sum(std::false_type{});
 }
 

@@ -133,15 +133,27 @@ void Simulation::rebuild_neighbors() {
   centre_ = {};
 }
 
-// Each thread takes its domain; the team's first barrier lets every domain
-// find where its ghosts are published.
+// The bed is cut anew when due (one thread cuts once all have read that it
+// is); each thread takes its domain; the last barrier lets every domain find
+// where its ghosts are published.
 void Simulation::enter_domain(ThreadDomain& domain, TeamBarrier& barrier) {
   const int t = omp_get_thread_num(), threads = omp_get_num_threads();
-  int begin, end;
-  balance_.block(int(particles_.size()), t, threads, begin, end);
-  domain.enter(particles_, neighbors_, force_parameters_, effects_.rotation, begin, end);
+  const bool new_team = partition_.threads() != threads;
+  const bool cut = repartition_ || new_team;
   barrier.wait(t, threads);
-  domain.connect(domains_, threads);
+  if (cut) {
+#pragma omp master
+    {
+      const bool choose_axis = new_team || builds_since_axis_ >= builds_per_axis;
+      partition_.cut(particles_, neighbors_, balance_, threads, choose_axis);
+      if (choose_axis) builds_since_axis_ = 0;
+      repartition_ = false;
+    }
+    barrier.wait(t, threads);
+  }
+  domain.enter(particles_, neighbors_, force_parameters_, effects_.rotation, partition_, t);
+  barrier.wait(t, threads);
+  domain.connect(domains_, partition_);
 }
 
 Displacement Simulation::moved(int threads, int parity) const {
@@ -168,7 +180,9 @@ void Simulation::store_accelerations() {
     };
     store(d.acceleration, d.particles.position_derivatives[0]);
     if constexpr (E::rotation) store(d.angular_acceleration, d.particles.omega_derivatives[0]);
-    d.leave(particles_);
+    d.leave(particles_, false);
+    barrier.wait(omp_get_thread_num(), omp_get_num_threads());
+    ThreadDomain::collect(domains_, partition_, particles_, false, omp_get_thread_num());
   }
 }
 
@@ -269,16 +283,17 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
         d.gather(domains_, parity);
       }
-      // A block cut anew after the build must take all its state from the
-      // shared arrays.
+      // The bed is cut anew when the shares change, and every few builds as
+      // it mixes (then along the axis that is best by then); a domain cut
+      // anew takes all its state from the shared arrays.
       balance_.record(t, std::chrono::duration<double>(busy).count(), own);
       barrier.wait(t, threads);
 #pragma omp master
-      balance_.rebalance(n, threads);
+      repartition_ = balance_.rebalance(n, threads) || (rebuild_follows && ++builds_since_axis_ >= builds_per_axis);
       barrier.wait(t, threads);
-      int begin, end;
-      balance_.block(n, t, threads, begin, end);
-      d.leave(particles_, rebuild_follows && d.covers(begin, end));
+      const bool keep = rebuild_follows && !repartition_;
+      d.leave(particles_, keep);
+      ThreadDomain::collect(domains_, partition_, particles_, keep, t);
     }
     step_ = reached;
   }

@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "BlockBalance.h"
+#include "DomainPartition.h"
 #include "Effects.h"
 #include "ForceLoop.h"
 #include "NeighborList.h"
@@ -69,6 +70,10 @@ class Simulation {
   ForceParameters force_parameters_;
   std::vector<ThreadDomain> domains_;  // one per thread of the last parallel region
   BlockBalance balance_;
+  DomainPartition partition_;
+  bool repartition_ = true;  // the next region cuts the bed anew
+  int builds_since_axis_ = 0;  // since the partition's axis was chosen
+  static constexpr int builds_per_axis = 8;
   std::int64_t step_ = 0;
   std::array<double, 3> centre_{};  // of the displacements, as SimulationState::neighbor_centre
 };

@@ -1,9 +1,8 @@
 #include "ThreadDomain.h"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <bit>
+#include <cstdint>
 #include <utility>
 
 #if defined(__x86_64__)
@@ -21,77 +20,82 @@ constexpr AlignedArray<double> Vec3Array::*axes[] = {&Vec3Array::x, &Vec3Array::
 
 }  // namespace
 
-void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForceParameters& k, bool rotation, int begin,
-                         int end) {
-  // Back from a rebuild with the same block: only the positions, which the
+void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForceParameters& k, bool rotation,
+                         const DomainPartition& partition, int thread) {
+  // Back from a rebuild with the same members: only the positions, which the
   // rebuild may have wrapped, come back from `p`.
-  const bool kept = kept_ && begin == begin_ && end == end_;
+  const bool kept = kept_ && partition.epoch() == epoch_;
   kept_ = false;
-  begin_ = begin, end_ = end;
+  epoch_ = partition.epoch();
+  members_ = partition.members(thread);
   const int m = own();
   const int* offsets = lists.neighbor_offsets().data();
   const int* neighbors = lists.neighbors().data();
   ghosts_.clear(), exported_.clear();
   // Only a team of one may take `p`: with fewer particles than threads one
-  // block can hold them all while the others still read `p`.
-  whole_ = omp_get_num_threads() == 1;
+  // domain can hold them all while the others still read `p`.
+  whole_ = partition.threads() == 1;
   if (whole_) {
     std::swap(particles, p);
     list = {offsets, neighbors, m};
   } else {
-    // Lists are symmetric: a block particle with a partner elsewhere is that
+    // Lists are symmetric: a member with a partner elsewhere is that
     // partner's ghost in the other domain. Ghosts are marked in a map of the
     // whole bed, then numbered in ascending order by a pass over it: no sort,
     // no search per list entry.
     const int n = int(p.size());
+    const std::vector<int>& owner = partition.owner();
     local_of_.resize(n, 0);  // 0 outside a call: 1 marks a ghost, then m + its rank
-    for (int i = begin; i < end; ++i) {
+    for (int local = 0; local < m; ++local) {
+      const int i = members_[local];
       bool read_elsewhere = false;
       for (int e = offsets[i]; e < offsets[i + 1]; ++e) {
         const int j = neighbors[e];
-        if (j < begin || j >= end) local_of_[j] = 1, read_elsewhere = true;
+        if (owner[j] != thread) local_of_[j] = 1, read_elsewhere = true;
       }
-      if (read_elsewhere) exported_.push_back(i - begin);
+      if (read_elsewhere) exported_.push_back(local);
     }
-    auto number_ghosts = [&](int from, int to) {
-      for (int j = from; j < to; ++j)
-        if (local_of_[j]) local_of_[j] = m + int(ghosts_.size()), ghosts_.push_back(j);
-    };
-    number_ghosts(0, begin), number_ghosts(end, n);
-    for (int i = begin; i < end; ++i) local_of_[i] = i - begin;
-    const int first = offsets[begin];
+    for (int j = 0; j < n; ++j)
+      if (local_of_[j]) local_of_[j] = m + int(ghosts_.size()), ghosts_.push_back(j);
+    for (int local = 0; local < m; ++local) local_of_[members_[local]] = local;
     offsets_.resize(m + 1);
-    for (int i = 0; i <= m; ++i) offsets_[i] = offsets[begin + i] - first;
-    neighbors_.resize(offsets[end] - first);
-    for (int e = first; e < offsets[end]; ++e) neighbors_[e - first] = local_of_[neighbors[e]];
+    offsets_[0] = 0;
+    for (int local = 0; local < m; ++local) {
+      const int i = members_[local];
+      offsets_[local + 1] = offsets_[local] + offsets[i + 1] - offsets[i];
+    }
+    neighbors_.resize(offsets_[m]);
+    for (int local = 0; local < m; ++local) {
+      const int i = members_[local];
+      std::transform(neighbors + offsets[i], neighbors + offsets[i + 1], neighbors_.begin() + offsets_[local],
+                     [&](int j) { return local_of_[j]; });
+    }
     for (int j : ghosts_) local_of_[j] = 0;
-    std::fill(local_of_.begin() + begin, local_of_.begin() + end, 0);
+    for (int i : members_) local_of_[i] = 0;
     list = {offsets_.data(), neighbors_.data(), m};
 
-    particles.grain_count = 0;  // unused: the block's grains and intruders are told apart by index in p
+    particles.grain_count = 0;  // unused: grains and intruders are told apart by index in p
     particles.position_derivatives.resize(p.position_derivatives.size());
     particles.omega_derivatives.resize(p.omega_derivatives.size());
     // arrays() lists Ω only for a rotating set; resizing would zero a kept Ω.
     if (particles.rotating() != p.rotating()) particles.omega.resize(p.rotating() ? 1 : 0);
-    auto take_block = [&](const AlignedArray<double>& source, AlignedArray<double>& copy) {
-      std::copy(source.begin() + begin, source.begin() + end, copy.begin());
+    auto take = [](const AlignedArray<double>& source, AlignedArray<double>& copy, const std::vector<int>& which,
+                   int first) {
+      for (std::size_t k = 0; k < which.size(); ++k) copy[first + k] = source[which[k]];
     };
     const auto from = p.arrays();
     const auto to = particles.arrays();
     for (std::size_t a = 0; a < from.size(); ++a) {
       to[a].second->resize(std::size_t(m) + ghosts_.size());
-      if (!kept) take_block(*from[a].second, *to[a].second);
+      if (!kept) take(*from[a].second, *to[a].second, members_, 0);
     }
     if (kept)
-      for (auto axis : axes) take_block(p.position.*axis, particles.position.*axis);
+      for (auto axis : axes) take(p.position.*axis, particles.position.*axis, members_, 0);
     // Of a ghost, contacts read these alone; its derivatives stay unset.
-    auto take_ghosts = [&](const AlignedArray<double>& source, AlignedArray<double>& copy) {
-      for (std::size_t g = 0; g < ghosts_.size(); ++g) copy[m + g] = source[ghosts_[g]];
-    };
-    take_ghosts(p.radius, particles.radius), take_ghosts(p.inv_mass, particles.inv_mass);
+    take(p.radius, particles.radius, ghosts_, m), take(p.inv_mass, particles.inv_mass, ghosts_, m);
     for (auto state : moving)
       for (auto axis : axes)
-        if ((p.*state).size()) take_ghosts(p.*state.*axis, particles.*state.*axis);
+        if ((p.*state).size()) take(p.*state.*axis, particles.*state.*axis, ghosts_, m);
   }
 
   const std::size_t local_count = particles.size();
@@ -103,26 +107,30 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
   acceleration.resize(m);
   if (rotation) angular_acceleration.resize(m);
   const Vec3Array& at_build = lists.reference();
-  reference.x.assign(at_build.x.begin() + begin, at_build.x.begin() + end);
-  reference.y.assign(at_build.y.begin() + begin, at_build.y.begin() + end);
-  reference.z.assign(at_build.z.begin() + begin, at_build.z.begin() + end);
-  weight.assign(lists.weights().begin() + begin, lists.weights().begin() + end);
+  reference.resize(m), weight.resize(m);
+  for (int local = 0; local < m; ++local) {
+    const int i = members_[local];
+    reference.x[local] = at_build.x[i], reference.y[local] = at_build.y[i], reference.z[local] = at_build.z[i];
+    weight[local] = lists.weights()[i];
+  }
   moved[0] = moved[1] = {};
   stride_ = rotation ? 9 : 6;
   for (auto& box : outbox_) box.resize(exported_.size() * stride_);
 }
 
-void ThreadDomain::connect(const std::vector<ThreadDomain>& team, int threads) {
+void ThreadDomain::connect(const std::vector<ThreadDomain>& team, const DomainPartition& partition) {
+  const int threads = partition.threads();
   ghost_owner_.resize(ghosts_.size()), ghost_slot_.resize(ghosts_.size());
   read_.assign(threads, {0, 0});
   for (std::size_t g = 0; g < ghosts_.size(); ++g) {
     const int j = ghosts_[g];
-    int owner = 0;
-    while (owner + 1 < threads && team[owner + 1].begin_ <= j) ++owner;
-    const std::vector<int>& published = team[owner].exported_;
+    const int owner = partition.owner()[j];
+    const ThreadDomain& home = team[owner];
+    // Its members ascend, and so do the local indices it exports.
     ghost_owner_[g] = owner;
-    ghost_slot_[g] = int(std::lower_bound(published.begin(), published.end(), j - team[owner].begin_) -
-                         published.begin());
+    ghost_slot_[g] = int(std::lower_bound(home.exported_.begin(), home.exported_.end(), j,
+                                          [&](int local, int global) { return home.members_[local] < global; }) -
+                         home.exported_.begin());
     // Ghosts ascend, and so do their slots in each owner's outbox.
     auto& [first, last] = read_[owner];
     if (first == last) first = ghost_slot_[g] * stride_;
@@ -179,24 +187,42 @@ void ThreadDomain::gather(const std::vector<ThreadDomain>& team, int parity) {
   }
 }
 
-void ThreadDomain::leave(Particles& p, bool rebuild_follows) {
-  if (whole_) {
-    std::swap(particles, p);
-    return;
-  }
-  auto put = [&](const AlignedArray<double>& from, AlignedArray<double>& to) {
-    std::copy(from.begin(), from.begin() + own(), to.begin() + begin_);
+void ThreadDomain::leave(Particles& p, bool keep) {
+  if (whole_) std::swap(particles, p);
+  else kept_ = keep;
+}
+
+void ThreadDomain::collect(const std::vector<ThreadDomain>& team, const DomainPartition& partition, Particles& p,
+                           bool kept, int thread) {
+  const int threads = partition.threads();
+  if (threads == 1) return;
+  const int n = int(p.size());
+  const int begin = int(std::int64_t(n) * thread / threads), end = int(std::int64_t(n) * (thread + 1) / threads);
+  const std::vector<int>& owner = partition.owner();
+  const std::vector<int>& local = partition.local();
+  std::vector<const double*> from(threads);
+  auto put = [&](AlignedArray<double>& to) {
+    for (int i = begin; i < end; ++i) to[i] = from[owner[i]][local[i]];
   };
-  if (rebuild_follows) {
+  if (kept) {
     for (auto state : moving)
       for (auto axis : axes)
-        if ((p.*state).size()) put(particles.*state.*axis, p.*state.*axis);
-    kept_ = true;
+        if ((p.*state).size()) {
+          for (int t = 0; t < threads; ++t) from[t] = (team[t].particles.*state.*axis).data();
+          put(p.*state.*axis);
+        }
     return;
   }
-  const auto from = particles.arrays();
   const auto to = p.arrays();
-  for (std::size_t a = 0; a < from.size(); ++a) put(*from[a].second, *to[a].second);
+  std::vector<std::vector<std::pair<std::string, const AlignedArray<double>*>>> domain_arrays;
+  for (int t = 0; t < threads; ++t) domain_arrays.push_back(std::as_const(team[t].particles).arrays());
+  for (std::size_t a = 0; a < to.size(); ++a) {
+    // A domain without members may hold no Ω (Particles::rotating), and
+    // gives nothing.
+    for (int t = 0; t < threads; ++t)
+      if (team[t].own()) from[t] = domain_arrays[t][a].second->data();
+    put(*to[a].second);
+  }
 }
 
 }  // namespace segsweep

@@ -1,7 +1,7 @@
 #pragma once
-// One thread's share of the bed between two neighbour builds: a contiguous
-// block of particles, integrated in memory of the thread's own, and copies
-// (ghosts) of the other threads' particles that its contacts read.
+// One thread's share of the bed between two neighbour builds: the particles
+// DomainPartition gives it, integrated in memory of the thread's own, and
+// copies (ghosts) of the other threads' particles that its contacts read.
 //
 // Why: on shared arrays, the other core's reads of a block's boundary grains,
 // and the hardware prefetchers reaching across the block's ends, made every
@@ -12,12 +12,15 @@
 // packed, in two copies used on alternate steps so that one barrier a step
 // suffices.
 //
-// A thread computes exactly what it would on the shared arrays, in the same
-// order: the same bits for any number of threads.
+// Locally, the domain's particles come first, then the ghosts, each in
+// ascending index of the bed, and the lists keep the bed's order: a thread
+// computes exactly what it would on the shared arrays, in the same order, the
+// same bits for any number of threads.
 
 #include <utility>
 #include <vector>
 
+#include "DomainPartition.h"
 #include "ForceLoop.h"
 #include "NeighborList.h"
 #include "Particles.h"
@@ -26,14 +29,15 @@ namespace segsweep {
 
 class ThreadDomain {
  public:
-  // Takes particles begin..end of `p` (back from a rebuild with the same
-  // block, only their positions) and, as ghosts, every other particle their
-  // lists name. The domain of a team of one takes `p` itself (leave() gives
-  // it back): one thread copies nothing.
-  void enter(Particles& p, const NeighborList& lists, const ForceParameters& k, bool rotation, int begin, int end);
-  // Once the first `threads` domains of `team` have entered: where each ghost
+  // Takes the particles of `p` that `partition` gives `thread` (back from a
+  // rebuild with the same members, only their positions) and, as ghosts,
+  // every other particle their lists name. The domain of a team of one takes
+  // `p` itself (leave() gives it back): one thread copies nothing.
+  void enter(Particles& p, const NeighborList& lists, const ForceParameters& k, bool rotation,
+             const DomainPartition& partition, int thread);
+  // Once every domain of the partition's team has entered: where each ghost
   // is published.
-  void connect(const std::vector<ThreadDomain>& team, int threads);
+  void connect(const std::vector<ThreadDomain>& team, const DomainPartition& partition);
   // Writes the state of the particles that other domains read into outbox
   // `parity` (the step's parity).
   void publish(int parity);
@@ -42,32 +46,41 @@ class ThreadDomain {
   void fetch(const std::vector<ThreadDomain>& team, int parity) const;
   // Reads the ghosts' state from their owners' outboxes `parity`.
   void gather(const std::vector<ThreadDomain>& team, int parity);
-  // Puts the block's state back into `p`; before a rebuild, only what the
-  // rebuild and the other domains' ghosts read (positions, velocities, spins),
-  // the rest staying here for the next enter() of the same block.
-  void leave(Particles& p, bool rebuild_follows = false);
+  // Ends the domain's part: a team of one gives `p` back; another domain
+  // keeps its state for the next enter() with the same members, or gives it
+  // all up to collect().
+  void leave(Particles& p, bool keep);
+  // Once every domain of the partition's team has stepped for the last
+  // time: thread `thread`'s share of `p` back from the domains, only what a
+  // rebuild and the other domains' ghosts read (positions, velocities, spins)
+  // if they keep their state. Each thread stores a range of its own: the
+  // domains' members interleave, and storing them from each domain would
+  // share cache lines between cores.
+  static void collect(const std::vector<ThreadDomain>& team, const DomainPartition& partition, Particles& p,
+                      bool kept, int thread);
 
-  int own() const { return end_ - begin_; }
-  bool covers(int begin, int end) const { return begin == begin_ && end == end_; }
+  int own() const { return int(members_.size()); }
 
-  Particles particles;    // the block, then the ghosts
-  ListView list;          // the block's lists, in local indices
+  Particles particles;    // the domain's particles, then the ghosts
+  ListView list;          // the domain's lists, in local indices
   ForceParameters force;  // with this domain's inverse radii
   ContactData contacts;
   Vec3Array acceleration, angular_acceleration;
-  Vec3Array reference;    // the block's positions at the neighbour build
+  Vec3Array reference;    // the domain's positions at the neighbour build
   AlignedArray<double> weight;  // and its displacements' weights (NeighborList::weights)
   Displacement moved[2];  // since the build, at the last two steps (by parity)
 
  private:
-  int begin_ = 0, end_ = 0, stride_ = 0;  // stride_: doubles per published particle
-  bool whole_ = false;                    // took `p` itself
-  bool kept_ = false;                     // left for a rebuild, keeping the block's state
+  int stride_ = 0;        // doubles per published particle
+  bool whole_ = false;    // took `p` itself
+  bool kept_ = false;     // left for a rebuild, keeping the domain's state
+  long epoch_ = -1;       // of the partition its members came from
+  std::vector<int> members_;              // global indices, ascending
   std::vector<double> inv_radius_;
-  std::vector<int> offsets_, neighbors_;  // the block's lists, in local indices
+  std::vector<int> offsets_, neighbors_;  // the domain's lists, in local indices
   std::vector<int> ghosts_;               // global indices, ascending
   std::vector<int> local_of_;             // per particle of the bed, its local index while entering; else 0
-  std::vector<int> exported_;             // local indices, ascending, of block particles other domains read
+  std::vector<int> exported_;             // local indices, ascending, of particles other domains read
   std::vector<int> ghost_owner_, ghost_slot_;
   std::vector<std::pair<int, int>> read_;  // per owner, the doubles of its outbox read here
   std::vector<double> outbox_[2];

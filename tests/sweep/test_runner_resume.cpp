@@ -62,7 +62,10 @@ TEST_F(ResumeTest, KilledRunResumesBitwiseEqualToAnUninterruptedRun) {
 
   const Outcome resumed = cli({"resume", tree.root().string()});
   ASSERT_EQ(resumed.code, 0) << resumed.all();
-  EXPECT_TRUE(contains(resumed.err, "resumed from job.h5 at t = ")) << resumed.err;
+  // From the newest generation, or from the one before if the kill landed
+  // while it was being replaced (job.h5.prev, job.h5.tmp): resumed, not
+  // started afresh.
+  EXPECT_TRUE(contains(resumed.err, "resumed from job.h5")) << resumed.err;
   expect_equal_to_reference(spec, tree);
   const json manifest = json::parse(read_text(tree.root() / "manifest.json"));
   for (const json& entry : manifest) EXPECT_EQ(entry.at("state"), "done") << entry.dump();
