@@ -1,7 +1,7 @@
 #pragma once
-// Which particles each thread's domain owns: the bed sorted along one axis
-// and cut into slabs, one per thread, each slab's share of the particles
-// from BlockBalance. The axis is the one whose cut leaves the fewest listed
+// Which particles each thread's domain owns: the bed cut across one axis
+// into slabs, one per thread, each slab's share of the particles from
+// BlockBalance. The axis is the one whose cut leaves the fewest listed
 // pairs across slabs: a pair across is computed by both of its domains and
 // its two particles are copied between them at every step.
 //

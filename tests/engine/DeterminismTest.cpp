@@ -69,11 +69,12 @@ const Particles& landed_bed(const Case& c) {
 }
 
 // Three threads give a domain with ghosts on both sides, and more threads
-// than cores: the barrier must then yield its core. The blocks are cut anew
-// as the threads' measured speeds change (BlockBalance): on two cores, a
-// probe counted 19 re-cuts over these beds' two-thread runs and 26 to 35
-// over their three-thread runs, so the bits are also shown not to depend on
-// the cut.
+// than cores: the barrier must then yield its core. The domains are slabs
+// (DomainPartition) whose members interleave in the bed's index, numbered by
+// layer as the bed settled, so particles next to a slab's faces sum their
+// contacts by list entry. The slabs are cut anew every eighth build and as
+// the threads' measured speeds change (BlockBalance), so the bits are also
+// shown not to depend on the cut.
 TEST_P(Determinism, SameBitsForOneTwoAndThreeThreads) {
   const Scene scene = shaken_scene(GetParam());
   const Particles& bed = landed_bed(GetParam());
