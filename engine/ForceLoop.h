@@ -115,10 +115,11 @@ struct ContactData {
       }
     }
     own_pairs_ = own_begin[n] = pairs();
+    entry_pair.resize(offsets[n]);
     for (int i = 0; i < n; ++i)
       for (int e = offsets[i]; e < offsets[i + 1]; ++e)
-        if (neighbors[e] >= n) add(i, neighbors[e]), reads_ghosts[i] = 1;
-    if (ghosts()) name_entries(list);
+        if (neighbors[e] >= n) entry_pair[e] = pairs(), add(i, neighbors[e]), reads_ghosts[i] = 1;
+    if (ghosts()) name_own_entries(list);
     incoming.resize(lower_pairs), incoming_count.resize(n);
     contact_pair.resize(pairs()), contacts_before.assign(pairs() + 1, 0);
     touching.resize(p.size());
@@ -135,16 +136,15 @@ struct ContactData {
   }
 
  private:
-  // Pairs were added in list order of their computing particle, the own ones
-  // first; the upper body of an own pair finds its entry for the lower one
-  // with a cursor: local order follows the bed's, so the entries it seeks
-  // ascend as the lower bodies do.
-  void name_entries(ListView list) {
+  // The entries of own pairs (those of ghost pairs are named as they are
+  // added). Own pairs were added in list order of their lower body; the upper
+  // body finds its entry for the lower one with a cursor: local order follows
+  // the bed's, so the entries it seeks ascend as the lower bodies do.
+  void name_own_entries(ListView list) {
     const int n = list.count;
     const int *offsets = list.offsets, *neighbors = list.neighbors;
-    entry_pair.resize(offsets[n]);
     std::vector<int> cursor(offsets, offsets + n);
-    int own = 0, ghost = own_pairs_;
+    int own = 0;
     for (int i = 0; i < n; ++i)
       for (int e = offsets[i]; e < offsets[i + 1]; ++e) {
         const int j = neighbors[e];
@@ -154,9 +154,6 @@ struct ContactData {
           entry_pair[e] = own++;
         }
       }
-    for (int i = 0; i < n; ++i)
-      for (int e = offsets[i]; e < offsets[i + 1]; ++e)
-        if (neighbors[e] >= n) entry_pair[e] = ghost++;
   }
 
   int own_pairs_ = 0;

@@ -289,7 +289,10 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       balance_.record(t, std::chrono::duration<double>(busy).count(), own);
       barrier.wait(t, threads);
 #pragma omp master
-      repartition_ = balance_.rebalance(n, threads) || (rebuild_follows && ++builds_since_axis_ >= builds_per_axis);
+      {
+        builds_since_axis_ += rebuild_follows;
+        repartition_ = balance_.rebalance(n, threads) || builds_since_axis_ >= builds_per_axis;
+      }
       barrier.wait(t, threads);
       const bool keep = rebuild_follows && !repartition_;
       d.leave(particles_, keep);

@@ -18,6 +18,11 @@ namespace {
 constexpr Vec3Array Particles::*moving[] = {&Particles::position, &Particles::velocity, &Particles::omega};
 constexpr AlignedArray<double> Vec3Array::*axes[] = {&Vec3Array::x, &Vec3Array::y, &Vec3Array::z};
 
+// copy[first + k] = source[which[k]]: a domain's members, or its ghosts, out of the bed's arrays.
+void take(const AlignedArray<double>& source, AlignedArray<double>& copy, const std::vector<int>& which, int first) {
+  for (std::size_t k = 0; k < which.size(); ++k) copy[first + k] = source[which[k]];
+}
+
 }  // namespace
 
 void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForceParameters& k, bool rotation,
@@ -79,10 +84,6 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
     particles.omega_derivatives.resize(p.omega_derivatives.size());
     // arrays() lists Ω only for a rotating set; resizing would zero a kept Ω.
     if (particles.rotating() != p.rotating()) particles.omega.resize(p.rotating() ? 1 : 0);
-    auto take = [](const AlignedArray<double>& source, AlignedArray<double>& copy, const std::vector<int>& which,
-                   int first) {
-      for (std::size_t k = 0; k < which.size(); ++k) copy[first + k] = source[which[k]];
-    };
     const auto from = p.arrays();
     const auto to = particles.arrays();
     for (std::size_t a = 0; a < from.size(); ++a) {
@@ -106,13 +107,9 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
   contacts.prepare(particles, list, force, rotation);
   acceleration.resize(m);
   if (rotation) angular_acceleration.resize(m);
-  const Vec3Array& at_build = lists.reference();
   reference.resize(m), weight.resize(m);
-  for (int local = 0; local < m; ++local) {
-    const int i = members_[local];
-    reference.x[local] = at_build.x[i], reference.y[local] = at_build.y[i], reference.z[local] = at_build.z[i];
-    weight[local] = lists.weights()[i];
-  }
+  for (auto axis : axes) take(lists.reference().*axis, reference.*axis, members_, 0);
+  take(lists.weights(), weight, members_, 0);
   moved[0] = moved[1] = {};
   stride_ = rotation ? 9 : 6;
   for (auto& box : outbox_) box.resize(exported_.size() * stride_);
