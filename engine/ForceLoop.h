@@ -93,70 +93,15 @@ struct ContactData {
   int pairs() const { return int(pair_particle.size()); }
   bool ghosts() const { return pairs() > own_pairs(); }
 
-  void prepare(const Particles& p, ListView list, const ForceParameters& k, bool rotation) {
-    const int n = list.count;
-    const int *offsets = list.offsets, *neighbors = list.neighbors;
-    pair_particle.clear(), pair_partner.clear(), stiffness.clear(), reduced_mass.clear(), reach2.clear();
-    auto add = [&](int i, int j) {
-      pair_particle.push_back(i), pair_partner.push_back(j);
-      stiffness.push_back(contact::hertz_stiffness(k.grain.modulus, k.inv_radius[i], k.inv_radius[j]));
-      reduced_mass.push_back(contact::reduced_mass(p.inv_mass[i], p.inv_mass[j]));
-      const double reach = p.radius[i] + p.radius[j];
-      reach2.push_back(reach * reach);
-    };
-    int lower_pairs = 0;
-    own_begin.resize(n + 1), incoming_begin.resize(n), reads_ghosts.assign(n, 0);
-    for (int i = 0; i < n; ++i) {
-      own_begin[i] = pairs(), incoming_begin[i] = lower_pairs;
-      for (int e = offsets[i]; e < offsets[i + 1]; ++e) {
-        const int j = neighbors[e];
-        if (j < i) ++lower_pairs;
-        else if (j < n) add(i, j);
-      }
-    }
-    own_pairs_ = own_begin[n] = pairs();
-    entry_pair.resize(offsets[n]);
-    for (int i = 0; i < n; ++i)
-      for (int e = offsets[i]; e < offsets[i + 1]; ++e)
-        if (neighbors[e] >= n) entry_pair[e] = pairs(), add(i, neighbors[e]), reads_ghosts[i] = 1;
-    if (ghosts()) name_own_entries(list);
-    incoming.resize(lower_pairs), incoming_count.resize(n);
-    contact_pair.resize(pairs()), contacts_before.assign(pairs() + 1, 0);
-    touching.resize(p.size());
-    floor_particle.resize(n), lateral_particle.resize(n), floor_touching.resize(n), lateral_touching.resize(n);
-    floor_flag.resize(n), lateral_flag.resize(n);
-    // Written each step before they are read: grown, never cleared.
-    auto room = [n](Vec3Array& a) {
-      if (a.size() < std::size_t(n)) a.resize(n);
-    };
-    room(floor_force), room(lateral_force);
-    if (rotation) room(floor_moment), room(lateral_moment);
-    contact_force.resize(pairs());
-    if (rotation) contact_moment.resize(pairs());
-  }
+  void prepare(const Particles& p, ListView list, const ForceParameters& k, bool rotation);
 
  private:
-  // The entries of own pairs (those of ghost pairs are named as they are
-  // added). Own pairs were added in list order of their lower body; the upper
-  // body finds its entry for the lower one with a cursor: local order follows
-  // the bed's, so the entries it seeks ascend as the lower bodies do.
-  void name_own_entries(ListView list) {
-    const int n = list.count;
-    const int *offsets = list.offsets, *neighbors = list.neighbors;
-    std::vector<int> cursor(offsets, offsets + n);
-    int own = 0;
-    for (int i = 0; i < n; ++i)
-      for (int e = offsets[i]; e < offsets[i + 1]; ++e) {
-        const int j = neighbors[e];
-        if (j > i && j < n) {
-          while (neighbors[cursor[j]] != i) ++cursor[j];
-          entry_pair[cursor[j]++] = ~own;
-          entry_pair[e] = own++;
-        }
-      }
-  }
+  // The list entries of own pairs (those of ghost pairs are named as they
+  // are laid out).
+  void name_own_entries(ListView list);
 
   int own_pairs_ = 0;
+  std::vector<int> entry_particle_, own_before_, lower_before_;  // scratch of prepare, per list entry
 };
 
 namespace detail {

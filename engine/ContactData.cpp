@@ -1,0 +1,104 @@
+#include "ForceLoop.h"
+
+#include <numeric>
+
+namespace segsweep {
+
+namespace {
+
+// Y_ij, m_ij and (R_i + R_j)² of pairs 0..pairs−1, in SIMD lanes: a square
+// root and two divisions a pair were most of a neighbour build's preparation.
+SEGSWEEP_HOT_LOOP void pair_coefficients(int pairs, const int* __restrict particle, const int* __restrict partner,
+                                         double modulus, const double* __restrict inv_radius,
+                                         const double* __restrict inv_mass, const double* __restrict radius,
+                                         double* __restrict stiffness, double* __restrict reduced_mass,
+                                         double* __restrict reach2) {
+#pragma omp simd
+  for (int h = 0; h < pairs; ++h) {
+    const int i = particle[h], j = partner[h];
+    stiffness[h] = contact::hertz_stiffness(modulus, inv_radius[i], inv_radius[j]);
+    reduced_mass[h] = contact::reduced_mass(inv_mass[i], inv_mass[j]);
+    const double reach = radius[i] + radius[j];
+    reach2[h] = reach * reach;
+  }
+}
+
+}  // namespace
+
+void ContactData::prepare(const Particles& p, ListView list, const ForceParameters& k, bool rotation) {
+  const int n = list.count;
+  const int *offsets = list.offsets, *neighbors = list.neighbors;
+  const int entries = offsets[n];
+  // Flat loops over list entries, none per particle: a particle has one or
+  // two neighbours in a shaken bed, and a loop of one or two turns costs a
+  // mispredicted exit. Per entry: its particle (how many rows after the
+  // first have begun by it), then the own pairs and the lower partners
+  // before it; an own pair is written at its place, and the next entry
+  // overwrites what is not one (one slot spare), without a branch.
+  entry_particle_.assign(entries + 1, 0);
+  for (int i = 1; i < n; ++i) ++entry_particle_[offsets[i]];
+  std::partial_sum(entry_particle_.begin(), entry_particle_.end(), entry_particle_.begin());
+  own_before_.resize(entries + 1), lower_before_.resize(entries + 1);
+  pair_particle.resize(entries + 1), pair_partner.resize(entries + 1);
+  int own = 0, lower = 0, ghost_pairs = 0;
+  for (int e = 0; e < entries; ++e) {
+    const int i = entry_particle_[e], j = neighbors[e];
+    own_before_[e] = own, lower_before_[e] = lower;
+    pair_particle[own] = i, pair_partner[own] = j;
+    own += j > i && j < n, lower += j < i, ghost_pairs += j >= n;
+  }
+  own_before_[entries] = own, lower_before_[entries] = lower;
+  own_pairs_ = own;
+  const int count = own + ghost_pairs;
+  own_begin.resize(n + 1), incoming_begin.resize(n);
+  for (int i = 0; i < n; ++i) own_begin[i] = own_before_[offsets[i]], incoming_begin[i] = lower_before_[offsets[i]];
+  own_begin[n] = own;
+  // Ghost pairs after the own ones, few enough for a branch.
+  pair_particle.resize(count + 1), pair_partner.resize(count + 1), entry_pair.resize(entries);
+  reads_ghosts.assign(n, 0);
+  for (int e = 0, h = own; e < entries; ++e)
+    if (const int j = neighbors[e]; j >= n) {
+      const int i = entry_particle_[e];
+      entry_pair[e] = h, pair_particle[h] = i, pair_partner[h++] = j;
+      reads_ghosts[i] = 1;
+    }
+  pair_particle.resize(count), pair_partner.resize(count);
+  stiffness.resize(count), reduced_mass.resize(count), reach2.resize(count);
+  pair_coefficients(count, pair_particle.data(), pair_partner.data(), k.grain.modulus, k.inv_radius,
+                    p.inv_mass.data(), p.radius.data(), stiffness.data(), reduced_mass.data(), reach2.data());
+  if (ghosts()) name_own_entries(list);
+  incoming.resize(lower), incoming_count.resize(n);
+  contact_pair.resize(count), contacts_before.assign(count + 1, 0);
+  touching.resize(p.size());
+  floor_particle.resize(n), lateral_particle.resize(n), floor_touching.resize(n), lateral_touching.resize(n);
+  floor_flag.resize(n), lateral_flag.resize(n);
+  // Written each step before they are read: grown, never cleared.
+  auto room = [n](Vec3Array& a) {
+    if (a.size() < std::size_t(n)) a.resize(n);
+  };
+  room(floor_force), room(lateral_force);
+  if (rotation) room(floor_moment), room(lateral_moment);
+  contact_force.resize(count);
+  if (rotation) contact_moment.resize(count);
+}
+
+// Own pairs were laid out in list order of their lower body; the upper body
+// finds its entry for the lower one with a cursor: local order follows the
+// bed's, so the entries it seeks ascend as the lower bodies do.
+void ContactData::name_own_entries(ListView list) {
+  const int n = list.count;
+  const int *offsets = list.offsets, *neighbors = list.neighbors;
+  std::vector<int> cursor(offsets, offsets + n);
+  int own = 0;
+  for (int i = 0; i < n; ++i)
+    for (int e = offsets[i]; e < offsets[i + 1]; ++e) {
+      const int j = neighbors[e];
+      if (j > i && j < n) {
+        while (neighbors[cursor[j]] != i) ++cursor[j];
+        entry_pair[cursor[j]++] = ~own;
+        entry_pair[e] = own++;
+      }
+    }
+}
+
+}  // namespace segsweep
