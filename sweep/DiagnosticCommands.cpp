@@ -107,6 +107,7 @@ struct BenchOptions {
   int grains = 1000;
   std::int64_t steps = 20000;
   std::vector<int> threads{1};
+  int repeats = 1;
   double settle_time = 0.3;
   double skin = Scene{}.skin;
   double intruder_radius = Intruder{}.radius;
@@ -162,6 +163,9 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--steps", options->steps, "shaking steps to time")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--threads", options->threads, "OpenMP thread counts to compare, e.g. 1,2")
       ->delimiter(',')->check(CLI::PositiveNumber);
+  cmd->add_option("--repeats", options->repeats,
+                 "rounds over the thread counts, alternating their order; medians are printed")
+      ->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--settle-time", options->settle_time, "upper bound on settling before timing [s]")
       ->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--integrator", options->integrator, "gear or verlet")
@@ -179,32 +183,66 @@ void add_bench_command(CLI::App& app) {
     const SettledBed bed = settle(scene);
     const double settle_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - settle_start).count();
+    // One timed run per thread count and round, each from the settled bed.
+    // On a shared machine the speed drifts within minutes, so the rounds
+    // alternate the order of the thread counts, and each round's speedup is
+    // taken within the round.
+    struct Timing {
+      double seconds, rate, cpu_ns, steps_per_build;
+    };
+    const std::size_t counts = o.threads.size();
+    std::vector<std::vector<Timing>> timings(counts);
+    std::vector<std::vector<double>> speedups(counts);
+    for (int round = 0; round < o.repeats; ++round) {
+      std::vector<double> rate(counts);
+      for (std::size_t c = 0; c < counts; ++c) {
+        const std::size_t which = round % 2 ? counts - 1 - c : c;
+        omp_set_num_threads(o.threads[which]);
+        Simulation sim(scene, bed.particles);
+        const long builds_before = sim.neighbors().builds();
+        const auto start = std::chrono::steady_clock::now();
+        const std::clock_t cpu_start = std::clock();
+        sim.advance(o.steps);
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        const double cpu_seconds = double(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+        const double particle_steps = double(sim.particles().size()) * double(o.steps);
+        rate[which] = particle_steps / seconds;
+        timings[which].push_back({seconds, rate[which], 1e9 * cpu_seconds / particle_steps,
+                                  double(o.steps) / double(sim.neighbors().builds() - builds_before)});
+      }
+      for (std::size_t c = 0; c < counts; ++c) speedups[c].push_back(rate[c] / rate[0]);
+    }
+    auto median = [](std::vector<double> v) {
+      std::sort(v.begin(), v.end());
+      const std::size_t h = v.size() / 2;
+      return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
+    };
+    auto median_of = [&](const std::vector<Timing>& t, double Timing::*field) {
+      std::vector<double> v;
+      for (const Timing& x : t) v.push_back(x.*field);
+      return median(v);
+    };
     nlohmann::json runs = nlohmann::json::array();
-    double first_rate = 0;
-    for (int threads : o.threads) {
-      omp_set_num_threads(threads);
-      Simulation sim(scene, bed.particles);
-      const long builds_before = sim.neighbors().builds();
-      const auto start = std::chrono::steady_clock::now();
-      const std::clock_t cpu_start = std::clock();
-      sim.advance(o.steps);
-      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      const double cpu_seconds = double(std::clock() - cpu_start) / CLOCKS_PER_SEC;
-      const double particle_steps = double(sim.particles().size()) * double(o.steps);
-      const double rate = particle_steps / seconds;
-      if (first_rate == 0) first_rate = rate;
-      runs.push_back({{"threads", threads},
-                      {"seconds", seconds},
-                      {"particle_steps_per_second", rate},
-                      // CPU time per particle-step: robust to other load on a shared machine.
-                      {"cpu_ns_per_particle_step", 1e9 * cpu_seconds / particle_steps},
-                      {"speedup", rate / first_rate},
-                      {"steps_per_neighbor_build", double(o.steps) / double(sim.neighbors().builds() - builds_before)}});
+    for (std::size_t c = 0; c < counts; ++c) {
+      nlohmann::json run{{"threads", o.threads[c]},
+                         {"seconds", median_of(timings[c], &Timing::seconds)},
+                         {"particle_steps_per_second", median_of(timings[c], &Timing::rate)},
+                         // CPU time per particle-step: robust to other load on a shared machine.
+                         {"cpu_ns_per_particle_step", median_of(timings[c], &Timing::cpu_ns)},
+                         {"speedup", median(speedups[c])},
+                         {"steps_per_neighbor_build", median_of(timings[c], &Timing::steps_per_build)}};
+      if (o.repeats > 1) {
+        run["rounds"] = nlohmann::json::array();
+        for (int r = 0; r < o.repeats; ++r)
+          run["rounds"].push_back({{"particle_steps_per_second", timings[c][r].rate}, {"speedup", speedups[c][r]}});
+      }
+      runs.push_back(run);
     }
     const bool threaded = std::any_of(o.threads.begin(), o.threads.end(), [](int t) { return t > 1; });
     nlohmann::json out{{"grains", o.grains},
                        {"particles", bed.particles.size()},
                        {"steps", o.steps},
+                       {"repeats", o.repeats},
                        {"integrator", o.integrator},
                        {"settle_seconds", settle_seconds},
                        {"settle_time", bed.time},
@@ -216,7 +254,8 @@ void add_bench_command(CLI::App& app) {
     } else {
       std::cout << "segsweep bench: " << bed.particles.size() << " particles, " << o.steps << " steps, "
                 << o.integrator << "; settled in " << bed.time << " s simulated (" << settle_seconds
-                << " s wall)\n";
+                << " s wall)" << (o.repeats > 1 ? ", medians of " + std::to_string(o.repeats) + " rounds" : "")
+                << "\n";
       for (const auto& run : runs)
         std::cout << "  threads " << run["threads"] << ": " << run["particle_steps_per_second"].get<double>()
                   << " particle-steps/s  (x" << run["speedup"].get<double>() << "), "
