@@ -128,6 +128,32 @@ Scene bench_scene(const BenchOptions& o) {
   return scene;
 }
 
+struct BenchTiming {
+  double seconds, rate, cpu_ns, steps_per_build;
+};
+
+// One timed run of `steps` on `threads` threads from the settled bed.
+BenchTiming time_bench(const Scene& scene, const Particles& bed, int threads, std::int64_t steps) {
+  omp_set_num_threads(threads);
+  Simulation sim(scene, bed);
+  const long builds_before = sim.neighbors().builds();
+  const auto start = std::chrono::steady_clock::now();
+  const std::clock_t cpu_start = std::clock();
+  sim.advance(steps);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double cpu_seconds = double(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+  const double particle_steps = double(sim.particles().size()) * double(steps);
+  // CPU time per particle-step: robust to other load on a shared machine.
+  return {seconds, particle_steps / seconds, 1e9 * cpu_seconds / particle_steps,
+          double(steps) / double(sim.neighbors().builds() - builds_before)};
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t h = v.size() / 2;
+  return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
+}
+
 // Time for a cache line to go from one OpenMP thread's core to another's and
 // back: what every barrier and every grain published to the other thread
 // pays. On one socket it is tens of nanoseconds; a virtual machine whose two
@@ -183,54 +209,32 @@ void add_bench_command(CLI::App& app) {
     const SettledBed bed = settle(scene);
     const double settle_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - settle_start).count();
-    // One timed run per thread count and round, each from the settled bed.
     // On a shared machine the speed drifts within minutes, so the rounds
     // alternate the order of the thread counts, and each round's speedup is
     // taken within the round.
-    struct Timing {
-      double seconds, rate, cpu_ns, steps_per_build;
-    };
     const std::size_t counts = o.threads.size();
-    std::vector<std::vector<Timing>> timings(counts);
+    std::vector<std::vector<BenchTiming>> timings(counts);
     std::vector<std::vector<double>> speedups(counts);
     for (int round = 0; round < o.repeats; ++round) {
-      std::vector<double> rate(counts);
       for (std::size_t c = 0; c < counts; ++c) {
         const std::size_t which = round % 2 ? counts - 1 - c : c;
-        omp_set_num_threads(o.threads[which]);
-        Simulation sim(scene, bed.particles);
-        const long builds_before = sim.neighbors().builds();
-        const auto start = std::chrono::steady_clock::now();
-        const std::clock_t cpu_start = std::clock();
-        sim.advance(o.steps);
-        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        const double cpu_seconds = double(std::clock() - cpu_start) / CLOCKS_PER_SEC;
-        const double particle_steps = double(sim.particles().size()) * double(o.steps);
-        rate[which] = particle_steps / seconds;
-        timings[which].push_back({seconds, rate[which], 1e9 * cpu_seconds / particle_steps,
-                                  double(o.steps) / double(sim.neighbors().builds() - builds_before)});
+        timings[which].push_back(time_bench(scene, bed.particles, o.threads[which], o.steps));
       }
-      for (std::size_t c = 0; c < counts; ++c) speedups[c].push_back(rate[c] / rate[0]);
+      for (std::size_t c = 0; c < counts; ++c) speedups[c].push_back(timings[c].back().rate / timings[0].back().rate);
     }
-    auto median = [](std::vector<double> v) {
-      std::sort(v.begin(), v.end());
-      const std::size_t h = v.size() / 2;
-      return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
-    };
-    auto median_of = [&](const std::vector<Timing>& t, double Timing::*field) {
+    auto median_of = [](const std::vector<BenchTiming>& t, double BenchTiming::*field) {
       std::vector<double> v;
-      for (const Timing& x : t) v.push_back(x.*field);
+      for (const BenchTiming& x : t) v.push_back(x.*field);
       return median(v);
     };
     nlohmann::json runs = nlohmann::json::array();
     for (std::size_t c = 0; c < counts; ++c) {
       nlohmann::json run{{"threads", o.threads[c]},
-                         {"seconds", median_of(timings[c], &Timing::seconds)},
-                         {"particle_steps_per_second", median_of(timings[c], &Timing::rate)},
-                         // CPU time per particle-step: robust to other load on a shared machine.
-                         {"cpu_ns_per_particle_step", median_of(timings[c], &Timing::cpu_ns)},
+                         {"seconds", median_of(timings[c], &BenchTiming::seconds)},
+                         {"particle_steps_per_second", median_of(timings[c], &BenchTiming::rate)},
+                         {"cpu_ns_per_particle_step", median_of(timings[c], &BenchTiming::cpu_ns)},
                          {"speedup", median(speedups[c])},
-                         {"steps_per_neighbor_build", median_of(timings[c], &Timing::steps_per_build)}};
+                         {"steps_per_neighbor_build", median_of(timings[c], &BenchTiming::steps_per_build)}};
       if (o.repeats > 1) {
         run["rounds"] = nlohmann::json::array();
         for (int r = 0; r < o.repeats; ++r)
