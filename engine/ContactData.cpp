@@ -1,6 +1,6 @@
 #include "ForceLoop.h"
 
-#include <numeric>
+#include "EntryRows.h"
 
 namespace segsweep {
 
@@ -29,15 +29,11 @@ void ContactData::prepare(const Particles& p, ListView list, const ForceParamete
   const int n = list.count;
   const int *offsets = list.offsets, *neighbors = list.neighbors;
   const int entries = offsets[n];
-  // Flat loops over list entries, none per particle: a particle has one or
-  // two neighbours in a shaken bed, and a loop of one or two turns costs a
-  // mispredicted exit. Per entry: its particle (how many rows after the
-  // first have begun by it), then the own pairs and the lower partners
-  // before it; an own pair is written at its place, and the next entry
-  // overwrites what is not one (one slot spare), without a branch.
-  entry_particle_.assign(entries + 1, 0);
-  for (int i = 1; i < n; ++i) ++entry_particle_[offsets[i]];
-  std::partial_sum(entry_particle_.begin(), entry_particle_.end(), entry_particle_.begin());
+  // Flat loops over list entries (EntryRows.h): per entry its particle,
+  // then the own pairs and the lower partners before it; an own pair is
+  // written at its place, and the next entry overwrites what is not one (one
+  // slot spare), without a branch.
+  entry_rows(offsets, n, entry_particle_);
   own_before_.resize(entries + 1), lower_before_.resize(entries + 1);
   pair_particle.resize(entries + 1), pair_partner.resize(entries + 1);
   int own = 0, lower = 0, ghost_pairs = 0;

@@ -1,5 +1,7 @@
-#include "PeriodicImage.h"
 #include "NeighborList.h"
+
+#include "EntryRows.h"
+#include "PeriodicImage.h"
 
 #include <omp.h>
 
@@ -356,11 +358,7 @@ SEGSWEEP_HOT_LOOP Displacement displacement(const Vec3Array& r, const Vec3Array&
 // bed, and a loop of one or two turns costs a mispredicted exit.
 void NeighborList::index_neighbors(int n) {
   const int pairs = int(partners_.size());
-  // The owner of each half-list entry: how many rows after the first have
-  // begun by it.
-  entry_owner_.assign(pairs + 1, 0);
-  for (int i = 1; i < n; ++i) ++entry_owner_[offsets_[i]];
-  std::partial_sum(entry_owner_.begin(), entry_owner_.end(), entry_owner_.begin());
+  entry_rows(offsets_.data(), n, entry_owner_);  // the owner of each half-list entry
 
   neighbor_offsets_.assign(n + 1, 0);
   for (int e = 0; e < pairs; ++e) ++neighbor_offsets_[entry_owner_[e] + 1], ++neighbor_offsets_[partners_[e] + 1];
