@@ -1,5 +1,6 @@
 add_library(segsweep_engine
   Collision.cpp
+  CorePinning.cpp
   ContactData.cpp
   DomainPartition.cpp
   HealthCheck.cpp

@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "CorePinning.h"
 #include "GearIntegrator.h"
 #include "TeamBarrier.h"
 #include "VerletIntegrator.h"
@@ -166,8 +167,10 @@ template <class E>
 void Simulation::store_accelerations() {
   domains_.resize(omp_get_max_threads());
   TeamBarrier barrier(omp_get_max_threads());
+  const CorePinning pinning;
 #pragma omp parallel
   {
+    pinning.pin(omp_get_thread_num(), omp_get_num_threads());
     ThreadDomain& d = domains_[omp_get_thread_num()];
     enter_domain(d, barrier);
     compute_accelerations<E>(d.particles, d.list, d.force, d.contacts,
@@ -203,10 +206,12 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   const int n = int(particles_.size());
   domains_.resize(omp_get_max_threads());
   int used_threads = 1;
+  const CorePinning pinning;
   {
     const auto q = integrator.bind(particles_);
 #pragma omp parallel
     {
+      pinning.pin(omp_get_thread_num(), omp_get_num_threads());
       int begin, end;
       balance_.block(n, omp_get_thread_num(), omp_get_num_threads(), begin, end);
       integrator.template predict<E::rotation>(q, begin, end);
@@ -229,6 +234,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
 #pragma omp parallel
     {
       const int t = omp_get_thread_num(), threads = omp_get_num_threads();
+      pinning.pin(t, threads);
       ThreadDomain& d = domains_[t];
       enter_domain(d, barrier);
       const auto q = integrator.bind(d.particles);
