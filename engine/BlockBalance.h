@@ -1,7 +1,7 @@
 #pragma once
 // How much of the bed each thread's domain takes (DomainPartition cuts it
-// into slabs of these shares). Each thread's share follows its measured speed: the two cores of a cloud VM were seen to
-// differ by 20–35 % for hours, and with equal blocks the faster thread waited
+// into slabs of these shares). Each thread's share follows its measured
+// speed: the two cores of a cloud VM were seen to differ by 20–35 % for hours, and with equal blocks the faster thread waited
 // at every barrier for the slower one. The cut changes no bit: a thread
 // computes what it would on the shared arrays, in the same order
 // (ThreadDomain).

@@ -2,6 +2,8 @@
 
 #include "EntryRows.h"
 
+#include <numeric>
+
 namespace segsweep {
 
 namespace {
@@ -29,26 +31,25 @@ void ContactData::prepare(const Particles& p, ListView list, const ForceParamete
   const int n = list.count;
   const int *offsets = list.offsets, *neighbors = list.neighbors;
   const int entries = offsets[n];
-  // Flat loops over list entries (EntryRows.h): per entry its particle,
-  // then the own pairs and the lower partners before it; an own pair is
-  // written at its place, and the next entry overwrites what is not one (one
+  // Flat loops over list entries (EntryRows.h): per entry its particle;
+  // each row's own pairs and lower partners are counted, and an own pair is
+  // written at its place, the next entry overwriting what is not one (one
   // slot spare), without a branch.
   entry_rows(offsets, n, entry_particle_);
-  own_before_.resize(entries + 1), lower_before_.resize(entries + 1);
+  own_begin.assign(n + 1, 0), incoming_begin.assign(n + 1, 0);
   pair_particle.resize(entries + 1), pair_partner.resize(entries + 1);
-  int own = 0, lower = 0, ghost_pairs = 0;
+  int own = 0, ghost_pairs = 0;
   for (int e = 0; e < entries; ++e) {
     const int i = entry_particle_[e], j = neighbors[e];
-    own_before_[e] = own, lower_before_[e] = lower;
+    const bool own_pair = j > i && j < n;
     pair_particle[own] = i, pair_partner[own] = j;
-    own += j > i && j < n, lower += j < i, ghost_pairs += j >= n;
+    own += own_pair, own_begin[i + 1] += own_pair, incoming_begin[i + 1] += j < i, ghost_pairs += j >= n;
   }
-  own_before_[entries] = own, lower_before_[entries] = lower;
+  std::partial_sum(own_begin.begin(), own_begin.end(), own_begin.begin());
+  std::partial_sum(incoming_begin.begin(), incoming_begin.end(), incoming_begin.begin());
   own_pairs_ = own;
+  const int lower = incoming_begin[n];
   const int count = own + ghost_pairs;
-  own_begin.resize(n + 1), incoming_begin.resize(n);
-  for (int i = 0; i < n; ++i) own_begin[i] = own_before_[offsets[i]], incoming_begin[i] = lower_before_[offsets[i]];
-  own_begin[n] = own;
   // Ghost pairs after the own ones, few enough for a branch.
   pair_particle.resize(count + 1), pair_partner.resize(count + 1), entry_pair.resize(entries);
   reads_ghosts.assign(n, 0);

@@ -101,7 +101,7 @@ struct ContactData {
   void name_own_entries(ListView list);
 
   int own_pairs_ = 0;
-  std::vector<int> entry_particle_, own_before_, lower_before_;  // scratch of prepare, per list entry
+  std::vector<int> entry_particle_;  // scratch of prepare: each list entry's particle
 };
 
 namespace detail {
