@@ -29,6 +29,7 @@ class DomainPartition {
            bool choose_axis);
 
   int threads() const { return int(members_.size()); }
+  int axis() const { return axis_; }  // the slabs' normal
   // The particles of thread t's domain, in ascending index.
   const std::vector<int>& members(int t) const { return members_[t]; }
   // Per particle, the thread whose domain owns it, and its rank among that

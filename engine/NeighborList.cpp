@@ -81,39 +81,70 @@ struct NeighborList::Grid {
   }
 };
 
+void NeighborList::add_velocities(const Vec3Array& v, int begin, int end, VelocitySum& sum) {
+  // 2^-20 m/s: a mean far finer than the speeds ranked; bounded, so that a
+  // million grains cannot overflow, and a NaN adds nothing (the health check
+  // sees it).
+  constexpr double unit = 1 << 20, bound = 1e4;
+  auto fixed = [](double c) { return std::abs(c) <= bound ? std::llround(c * unit) : 0LL; };
+  for (int i = begin; i < end; ++i) sum[0] += fixed(v.x[i]), sum[1] += fixed(v.y[i]), sum[2] += fixed(v.z[i]);
+}
+
+std::array<double, 3> NeighborList::mean_velocity(const VelocitySum& sum, int grains) {
+  constexpr double unit = 1 << 20;
+  return {double(sum[0]) / unit / grains, double(sum[1]) / unit / grains, double(sum[2]) / unit / grains};
+}
+
+void NeighborList::relative_speeds2(const Vec3Array& v, int begin, int end, const std::array<double, 3>& mean,
+                                    double* speed2) {
+  for (int i = begin; i < end; ++i)
+    speed2[i - begin] = (v.x[i] - mean[0]) * (v.x[i] - mean[0]) + (v.y[i] - mean[1]) * (v.y[i] - mean[1]) +
+                        (v.z[i] - mean[2]) * (v.z[i] - mean[2]);
+}
+
+double NeighborList::next_after_fastest(std::vector<double>& ranked) {
+  const int grains = int(ranked.size()), fast = grains / 10;
+  if (fast == 0) return std::numeric_limits<double>::infinity();
+  const auto next = ranked.begin() + (grains - 1 - fast);
+  std::nth_element(ranked.begin(), next, ranked.end());
+  return *next;
+}
+
+double NeighborList::skin_of(double speed2, double next2, double radius, double radius_max) const {
+  if (!(speed2 > next2)) return skin_;
+  const double room = skin_ + 2 * (radius_max - radius);
+  double s = next2 > 0 ? std::min(room, skin_ * std::sqrt(speed2 / next2)) : room;
+  // Not one rounding beyond the largest grain's reach: the cells, and a
+  // periodic box's count of them, stay exactly those of the base skin.
+  while (radius + 0.5 * s > radius_max + 0.5 * skin_) s = std::nextafter(s, 0.0);
+  return s;
+}
+
 AlignedArray<double> NeighborList::skins_for(const Particles& p) const {
   const int grains = int(p.grain_count);
   AlignedArray<double> skins = base_skins(p.size());
-  const int fast = grains / 10;
-  if (fast == 0) return skins;
-  double mean[3] = {0, 0, 0};
-  const Vec3Array& v = p.velocity;
-  for (int i = 0; i < grains; ++i) mean[0] += v.x[i], mean[1] += v.y[i], mean[2] += v.z[i];
-  for (double& m : mean) m /= grains;
+  if (grains == 0) return skins;
+  VelocitySum sum{};
+  add_velocities(p.velocity, 0, grains, sum);
   std::vector<double> speed2(grains);
-  for (int i = 0; i < grains; ++i)
-    speed2[i] = (v.x[i] - mean[0]) * (v.x[i] - mean[0]) + (v.y[i] - mean[1]) * (v.y[i] - mean[1]) +
-                (v.z[i] - mean[2]) * (v.z[i] - mean[2]);
-  // The speed of the grain next after the fastest tenth: those faster widen their skins.
+  relative_speeds2(p.velocity, 0, grains, mean_velocity(sum, grains), speed2.data());
   std::vector<double> ranked = speed2;
-  const auto next = ranked.begin() + (grains - 1 - fast);
-  std::nth_element(ranked.begin(), next, ranked.end());
-  const double next2 = *next;
+  const double next2 = next_after_fastest(ranked);
   const double radius_max = *std::max_element(p.radius.begin(), p.radius.begin() + grains);
-  const double reach_max = radius_max + 0.5 * skin_;
-  for (int i = 0; i < grains; ++i)
-    if (speed2[i] > next2) {
-      const double room = skin_ + 2 * (radius_max - p.radius[i]);
-      double& s = skins[i];
-      s = next2 > 0 ? std::min(room, skin_ * std::sqrt(speed2[i] / next2)) : room;
-      // Not one rounding beyond the largest grain's reach: the cells, and a
-      // periodic box's count of them, stay exactly those of the base skin.
-      while (p.radius[i] + 0.5 * s > reach_max) s = std::nextafter(s, 0.0);
-    }
+  for (int i = 0; i < grains; ++i) skins[i] = skin_of(speed2[i], next2, p.radius[i], radius_max);
   return skins;
 }
 
 void NeighborList::build(const Particles& p, const Vec3Array& r, AlignedArray<double> skins) {
+  make_lists(p, r, std::move(skins));
+  ++builds_;
+}
+
+void NeighborList::adopt(const Particles& p, const Vec3Array& r, AlignedArray<double> skins) {
+  make_lists(p, r, std::move(skins));
+}
+
+void NeighborList::make_lists(const Particles& p, const Vec3Array& r, AlignedArray<double> skins) {
   const int n = int(p.size());
   const int grains = int(p.grain_count);
   if (skins.size() != p.size())
@@ -184,7 +215,6 @@ void NeighborList::build(const Particles& p, const Vec3Array& r, AlignedArray<do
   index_neighbors(n);
 
   reference_ = r;
-  ++builds_;
 }
 
 // Small grains scan their own cell for partners of higher index and the 13
@@ -196,7 +226,6 @@ void NeighborList::build(const Particles& p, const Vec3Array& r, AlignedArray<do
 void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Grid& grid) {
   const int grains = int(p.grain_count);
   const int n = int(p.size());
-  const int cells = int(cell_start_.size()) - 1;
   sorted_.resize(grains);
   sorted_reach_.resize(grains);
   for (int k = 0; k < grains; ++k) {
@@ -204,80 +233,92 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
     sorted_.x[k] = r.x[i], sorted_.y[k] = r.y[i], sorted_.z[k] = r.z[i], sorted_reach_[k] = reach_[i];
   }
   offsets_.assign(n + 1, 0);
+  found_count_.resize(grains);
+  // A domain's own build (ThreadDomain) runs on its one thread.
+  if (omp_in_parallel()) {
+    block_partners_.resize(1);
+    scan_block(grid, 0, 1);
+  } else {
 #pragma omp parallel
-  {
-    const int t = omp_get_thread_num(), threads = omp_get_num_threads();
-#pragma omp single
-    block_partners_.resize(threads);
-    // found[0..used) holds the block's partners so far; found only grows, so
-    // that no build fills it with zeros first.
-    std::vector<int>& found = block_partners_[t].partners;
-    std::size_t used = 0;
-    auto first_cell = [&](int thread) {
-      const int grain = int(std::int64_t(grains) * thread / threads);
-      return int(std::lower_bound(cell_start_.begin(), cell_start_.end() - 1, grain) - cell_start_.begin());
-    };
-    const int cell_begin = first_cell(t), cell_end = t + 1 == threads ? cells : first_cell(t + 1);
-    const double *x = sorted_.x.data(), *y = sorted_.y.data(), *z = sorted_.z.data();
-    const double* reach = sorted_reach_.data();
-    const int nx = grid.count[0], ny = grid.count[1];
-    int hx = cell_begin % nx, hy = cell_begin / nx % ny, hz = cell_begin / (nx * ny);
-    auto next_cell = [&] {
-      if (++hx < nx) return;
-      hx = 0;
-      if (++hy < ny) return;
-      hy = 0, ++hz;
-    };
-    for (int cell = cell_begin; cell < cell_end; ++cell, next_cell()) {
-      if (cell_start_[cell] == cell_start_[cell + 1]) continue;
-      int run_from[10], run_to[10];
-      const int runs = grid.forward_runs(cell_start_, hx, hy, hz, run_from, run_to);
-      const int own_end = cell_start_[cell + 1];
-      const bool merged = runs > 0 && run_from[0] == own_end;  // own cell and its +x neighbour
-      const int tail_end = merged ? run_to[0] : own_end;
-      int candidates = tail_end - cell_start_[cell];
-      for (int r = merged; r < runs; ++r) candidates += run_to[r] - run_from[r];
-      for (int k = cell_start_[cell]; k < own_end; ++k) {
-        const int i = cell_items_[k];
-        const int* intruders = grain_intruders_.data() + grain_intruder_offsets_[i];
-        const int intruder_count = grain_intruder_offsets_[i + 1] - grain_intruder_offsets_[i];
-        // Room for every candidate, so that the distance test stores without
-        // a branch (whose outcome no predictor could guess).
-        if (found.size() < used + candidates + intruder_count) found.resize(2 * (used + candidates + intruder_count));
-        int* out = found.data() + used;
-        int count = 0;
-        auto scan = [&](int from, int to) {
-          for (int m = from; m < to; ++m) {
-            const double dx = grid.minimum_image(0, x[k] - x[m]);
-            const double dy = grid.minimum_image(1, y[k] - y[m]);
-            const double dz = z[k] - z[m];
-            const double cut = reach[k] + reach[m];
-            out[count] = cell_items_[m];
-            count += dx * dx + dy * dy + dz * dz < cut * cut;
-          }
-        };
-        scan(k + 1, tail_end);  // own cell: higher indices only
-        for (int r = merged; r < runs; ++r) scan(run_from[r], run_to[r]);
-        count = int(std::copy(intruders, intruders + intruder_count, out + count) - out);
-        if (count > 1) std::sort(out, out + count);
-        used += count;
-        offsets_[i + 1] = count;
-      }
-    }
-#pragma omp barrier
-#pragma omp single
     {
-      for (int k = grains; k < n; ++k)
-        offsets_[k + 1] = intruder_offsets_[k - grains + 1] - intruder_offsets_[k - grains];
-      std::partial_sum(offsets_.begin(), offsets_.end(), offsets_.begin());
-      partners_.resize(offsets_[n]);
+#pragma omp single
+      block_partners_.resize(omp_get_num_threads());
+      scan_block(grid, omp_get_thread_num(), omp_get_num_threads());
     }
-    auto next = found.begin();
-    for (int k = cell_start_[cell_begin]; k < cell_start_[cell_end]; ++k) {
+  }
+  // Placed by one thread: rows go in index order and cells hold grains of
+  // any index, so threads placing their own blocks' rows would write the
+  // same cache lines, each write a round trip between cores.
+  for (int k = 0; k < grains; ++k) offsets_[cell_items_[k] + 1] = found_count_[k];
+  for (int k = grains; k < n; ++k) offsets_[k + 1] = intruder_offsets_[k - grains + 1] - intruder_offsets_[k - grains];
+  std::partial_sum(offsets_.begin(), offsets_.end(), offsets_.begin());
+  partners_.resize(offsets_[n]);
+  int k = 0;
+  for (const Found& block : block_partners_) {
+    const int* next = block.partners.data();
+    for (; k < block.end; ++k)  // rows of one or two: a loop, not a call to memmove
+      for (int e = offsets_[cell_items_[k]], end = e + found_count_[k]; e < end; ++e) partners_[e] = *next++;
+  }
+}
+
+// Thread t's contiguous run of cells, its partners into block_partners_[t].
+void NeighborList::scan_block(const Grid& grid, int t, int threads) {
+  const int grains = int(cell_items_.size());
+  const int cells = int(cell_start_.size()) - 1;
+  // found[0..used) holds the block's partners so far; found only grows, so
+  // that no build fills it with zeros first.
+  std::vector<int>& found = block_partners_[t].partners;
+  std::size_t used = 0;
+  auto first_cell = [&](int thread) {
+    const int grain = int(std::int64_t(grains) * thread / threads);
+    return int(std::lower_bound(cell_start_.begin(), cell_start_.end() - 1, grain) - cell_start_.begin());
+  };
+  const int cell_begin = first_cell(t), cell_end = t + 1 == threads ? cells : first_cell(t + 1);
+  block_partners_[t].end = cell_start_[cell_end];
+  const double *x = sorted_.x.data(), *y = sorted_.y.data(), *z = sorted_.z.data();
+  const double* reach = sorted_reach_.data();
+  const int nx = grid.count[0], ny = grid.count[1];
+  int hx = cell_begin % nx, hy = cell_begin / nx % ny, hz = cell_begin / (nx * ny);
+  auto next_cell = [&] {
+    if (++hx < nx) return;
+    hx = 0;
+    if (++hy < ny) return;
+    hy = 0, ++hz;
+  };
+  for (int cell = cell_begin; cell < cell_end; ++cell, next_cell()) {
+    if (cell_start_[cell] == cell_start_[cell + 1]) continue;
+    int run_from[10], run_to[10];
+    const int runs = grid.forward_runs(cell_start_, hx, hy, hz, run_from, run_to);
+    const int own_end = cell_start_[cell + 1];
+    const bool merged = runs > 0 && run_from[0] == own_end;  // own cell and its +x neighbour
+    const int tail_end = merged ? run_to[0] : own_end;
+    int candidates = tail_end - cell_start_[cell];
+    for (int r = merged; r < runs; ++r) candidates += run_to[r] - run_from[r];
+    for (int k = cell_start_[cell]; k < own_end; ++k) {
       const int i = cell_items_[k];
-      const int count = offsets_[i + 1] - offsets_[i];
-      std::copy(next, next + count, partners_.begin() + offsets_[i]);
-      next += count;
+      const int* intruders = grain_intruders_.data() + grain_intruder_offsets_[i];
+      const int intruder_count = grain_intruder_offsets_[i + 1] - grain_intruder_offsets_[i];
+      // Room for every candidate, so that the distance test stores without
+      // a branch (whose outcome no predictor could guess).
+      if (found.size() < used + candidates + intruder_count) found.resize(2 * (used + candidates + intruder_count));
+      int* out = found.data() + used;
+      int count = 0;
+      auto scan = [&](int from, int to) {
+        for (int m = from; m < to; ++m) {
+          const double dx = grid.minimum_image(0, x[k] - x[m]);
+          const double dy = grid.minimum_image(1, y[k] - y[m]);
+          const double dz = z[k] - z[m];
+          const double cut = reach[k] + reach[m];
+          out[count] = cell_items_[m];
+          count += dx * dx + dy * dy + dz * dz < cut * cut;
+        }
+      };
+      scan(k + 1, tail_end);  // own cell: higher indices only
+      for (int r = merged; r < runs; ++r) scan(run_from[r], run_to[r]);
+      count = int(std::copy(intruders, intruders + intruder_count, out + count) - out);
+      if (count > 1) std::sort(out, out + count);
+      used += count;
+      found_count_[k] = count;
     }
   }
 }

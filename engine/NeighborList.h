@@ -61,6 +61,11 @@ class NeighborList {
   // reference positions of a checkpoint, which reproduces the list exactly),
   // each with its own skin: a pair is listed within R_i + R_j + (s_i + s_j)/2.
   void build(const Particles& particles, const Vec3Array& at, AlignedArray<double> skins);
+  // The lists threads built in their domains at `at` with `skins`, for the
+  // whole bed (the same lists as build() at `at`): counted already, by
+  // note_build() as the domains built them.
+  void adopt(const Particles& particles, const Vec3Array& at, AlignedArray<double> skins);
+  void note_build() { ++builds_; }
   // Skins for a build at the particles' present state. A build is due when
   // the fastest particles have crossed half their skin, and in a shaken bed
   // a few grains thrown from the surface are far faster than the rest (the
@@ -73,8 +78,24 @@ class NeighborList {
   // adds 1 % to 2 % to the pairs. The others, and the intruders, keep the
   // base skin.
   AlignedArray<double> skins_for(const Particles& particles) const;
+  // skins_for() in pieces, for grains split between threads. Velocities are
+  // summed in fixed point, exactly, so that any split gives the same mean.
+  using VelocitySum = std::array<long long, 3>;
+  static void add_velocities(const Vec3Array& v, int begin, int end, VelocitySum& sum);
+  static std::array<double, 3> mean_velocity(const VelocitySum& sum, int grains);
+  // Squared speeds relative to `mean` of particles begin..end.
+  static void relative_speeds2(const Vec3Array& v, int begin, int end, const std::array<double, 3>& mean,
+                               double* speed2);
+  // The squared speed of the grain next after the fastest tenth of the
+  // grains' `ranked` (reordered), or +∞ if they are too few to have one.
+  static double next_after_fastest(std::vector<double>& ranked);
+  // The skin of a grain of radius `radius` with squared relative speed
+  // `speed2`, the largest grain's radius being `radius_max`.
+  double skin_of(double speed2, double next2, double radius, double radius_max) const;
   // Every particle's skin s: the base skin.
   AlignedArray<double> base_skins(std::size_t count) const { return AlignedArray<double>(count, skin_); }
+  double base_skin() const { return skin_; }
+  double periodic_side() const { return side_; }
   // The lists hold while no two particles i, j can have closed in by
   // (s_i + s_j)/2 since reference(): each |d_i − c| ≤ s_i/2 for one c (c = 0,
   // or c near the bed's common motion, so that a bed shaken or flying as one
@@ -103,8 +124,10 @@ class NeighborList {
   struct Grid;
   void scan_intruders(const Particles& particles, const Vec3Array& at, const Grid& grid);
   void scan_grains(const Particles& particles, const Vec3Array& at, const Grid& grid);
+  void scan_block(const Grid& grid, int thread, int threads);
 
   void index_neighbors(int particle_count);
+  void make_lists(const Particles& particles, const Vec3Array& at, AlignedArray<double> skins);
 
   double skin_, side_;
   std::vector<int> offsets_, partners_, neighbor_offsets_, neighbors_;
@@ -116,8 +139,10 @@ class NeighborList {
   // one thread would move the other's vector header between cores.
   struct alignas(64) Found {
     std::vector<int> partners;
+    int end = 0;  // the block's grains end here in cell order
   };
   std::vector<Found> block_partners_;
+  std::vector<int> found_count_;  // per grain in cell order, its partners
   // Intruder partners of each small grain, and of each intruder the intruders
   // of higher index (both CSR).
   std::vector<int> grain_intruder_offsets_, grain_intruders_;

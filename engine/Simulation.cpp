@@ -132,6 +132,7 @@ void Simulation::rebuild_neighbors() {
   }
   neighbors_.build(particles_, particles_.position, neighbors_.skins_for(particles_));
   centre_ = {};
+  lists_stale_ = false;
 }
 
 // The bed is cut anew when due (one thread cuts once all have read that it
@@ -189,13 +190,15 @@ void Simulation::store_accelerations() {
   }
 }
 
-// One parallel region from one neighbour build to the next, one barrier a
-// step: each thread computes the forces on its domain, corrects and predicts
-// it, notes how far it moved since the build and publishes what the other
-// domains read; after the barrier every thread reads every domain's
-// displacement and takes the same decision: go on (reading its ghosts), or
-// leave the region for a rebuild (min and max are exact, so the rebuild
-// schedule ignores the thread count). Outboxes and displacements alternate
+// One parallel region from one cut of the bed into domains to the next, one
+// barrier a step: each thread computes the forces on its domain, corrects
+// and predicts it, notes how far it moved since the build and publishes what
+// the other domains read; after the barrier every thread reads every
+// domain's displacement and takes the same decision: go on (reading its
+// ghosts), or rebuild the lists (min and max are exact, so the rebuild
+// schedule ignores the thread count). The domains rebuild them themselves
+// (ThreadDomain::begin_build), unless the bed is to be cut anew: then the
+// region ends, and the lists are built on the whole bed. Outboxes and displacements alternate
 // between two copies, so a thread may publish step s + 1 while another still
 // reads step s. Synchronisation dominates a step of a thousand particles on
 // two cores, so a step has one barrier, no fork or join, and no system call
@@ -221,6 +224,10 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       used_threads = omp_get_num_threads();
     }
   }
+  const int grains = int(particles_.grain_count);
+  grain_radius_max_ = grains ? *std::max_element(particles_.radius.begin(), particles_.radius.begin() + grains) : 0;
+  ranked_speeds_.resize(grains);
+  built_reference_.resize(n), built_skins_.resize(n);
   const Displacement start = moved(used_threads, 0);
   bool hold = neighbors_.holds(start);
   centre_ = start.middle();
@@ -237,75 +244,114 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       pinning.pin(t, threads);
       ThreadDomain& d = domains_[t];
       enter_domain(d, barrier);
-      const auto q = integrator.bind(d.particles);
-      const double* const acceleration[3] = {d.acceleration.x.data(), d.acceleration.y.data(),
-                                             d.acceleration.z.data()};
-      const double* const angular[3] = {d.angular_acceleration.x.data(), d.angular_acceleration.y.data(),
-                                        d.angular_acceleration.z.data()};
       const int own = d.own();
       bool rebuild_follows = false;
       std::array<double, 3> centre = centre_;  // every thread's the same
-      // The first step's ghosts came with the domain.
-      find_own_contacts<E>(d.particles, d.force, d.contacts);
-      compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
-      // One step in eight is timed, from the end of a wait at the barrier to
-      // the start of the next: its two clock reads cost about 1 % of a step.
-      using Clock = std::chrono::steady_clock;
-      Clock::time_point resumed{};
-      Clock::duration busy{};
-      bool timed = false;
-      for (std::int64_t step = first; step < last;) {
-        const int parity = int(step & 1);
-        const WallMotion wall = WallMotion::at<E::vibration>(scene_.vibration, double(step + 1) * scene_.time_step);
-        finish_accelerations<E>(d.particles, d.list, d.force, d.contacts, wall, d.acceleration,
-                                d.angular_acceleration);
-        if (step + 1 == last) {
-          integrator.template correct<E::rotation, false>(q, 0, own, acceleration, angular);
-          d.moved[parity] = {};
-        } else {
-          integrator.template correct<E::rotation, true>(q, 0, own, acceleration, angular);
-          d.moved[parity] = displacement(d.particles.position, d.reference, d.weight, 0, own, centre);
-          d.publish(parity);
-        }
-        ++step;
-        // The next step's own contacts, found while the others publish; lost
-        // if the lists must be rebuilt.
-        barrier.arrive(t);
-        if (step < last) find_own_contacts<E>(d.particles, d.force, d.contacts);
-        if (timed) busy += Clock::now() - resumed;
-        barrier.pass(t, threads);
-        timed = threads > 1 && (step & 7) == 0;
-        if (timed) resumed = Clock::now();
-        const Displacement all = moved(threads, parity);
-        const bool holding = neighbors_.holds(all);
-        if (!holding || step == last) {  // the last step predicts nothing: the centre stays
-#pragma omp master
-          reached = step, hold = holding, centre_ = centre;
-          rebuild_follows = step < last;
-          break;
-        }
-        centre = all.middle();
-        d.fetch(domains_, parity);
+      std::int64_t step = first;
+      for (;;) {  // from one neighbour build to the next
+        const auto q = integrator.bind(d.particles);
+        const double* const acceleration[3] = {d.acceleration.x.data(), d.acceleration.y.data(),
+                                               d.acceleration.z.data()};
+        const double* const angular[3] = {d.angular_acceleration.x.data(), d.angular_acceleration.y.data(),
+                                          d.angular_acceleration.z.data()};
+        // The first step's ghosts came with the domain.
+        find_own_contacts<E>(d.particles, d.force, d.contacts);
         compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
-        d.gather(domains_, parity);
-      }
-      // The bed is cut anew when the shares change, and every few builds as
-      // it mixes (then along the axis that is best by then); a domain cut
-      // anew takes all its state from the shared arrays.
-      balance_.record(t, std::chrono::duration<double>(busy).count(), own);
-      barrier.wait(t, threads);
+        // One step in eight is timed, from the end of a wait at the barrier
+        // to the start of the next: its two clock reads cost about 1 % of a
+        // step.
+        using Clock = std::chrono::steady_clock;
+        Clock::time_point resumed{};
+        Clock::duration busy{};
+        bool timed = false;
+        while (step < last) {
+          const int parity = int(step & 1);
+          const WallMotion wall =
+              WallMotion::at<E::vibration>(scene_.vibration, double(step + 1) * scene_.time_step);
+          finish_accelerations<E>(d.particles, d.list, d.force, d.contacts, wall, d.acceleration,
+                                  d.angular_acceleration);
+          if (step + 1 == last) {
+            integrator.template correct<E::rotation, false>(q, 0, own, acceleration, angular);
+            d.moved[parity] = {};
+          } else {
+            integrator.template correct<E::rotation, true>(q, 0, own, acceleration, angular);
+            d.moved[parity] = displacement(d.particles.position, d.reference, d.weight, 0, own, centre);
+            d.publish(parity);
+          }
+          ++step;
+          // The next step's own contacts, found while the others publish;
+          // lost if the lists must be rebuilt.
+          barrier.arrive(t);
+          if (step < last) find_own_contacts<E>(d.particles, d.force, d.contacts);
+          if (timed) busy += Clock::now() - resumed;
+          barrier.pass(t, threads);
+          timed = threads > 1 && (step & 7) == 0;
+          if (timed) resumed = Clock::now();
+          const Displacement all = moved(threads, parity);
+          const bool holding = neighbors_.holds(all);
+          if (!holding || step == last) {  // the last step predicts nothing: the centre stays
 #pragma omp master
-      {
-        builds_since_axis_ += rebuild_follows;
-        repartition_ = balance_.rebalance(n, threads) || builds_since_axis_ >= builds_per_axis;
+            reached = step, hold = holding, centre_ = centre;
+            rebuild_follows = step < last;
+            break;
+          }
+          centre = all.middle();
+          d.fetch(domains_, parity);
+          compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
+          d.gather(domains_, parity);
+        }
+        // The bed is cut anew when the shares change, and every few builds
+        // as it mixes (then along the axis that is best by then); else the
+        // domains build their lists themselves and go on.
+        balance_.record(t, std::chrono::duration<double>(busy).count(), own);
+        barrier.wait(t, threads);
+#pragma omp master
+        {
+          builds_since_axis_ += rebuild_follows;
+          repartition_ = balance_.rebalance(n, threads) || builds_since_axis_ >= builds_per_axis;
+          build_in_domains_ = rebuild_follows && !repartition_ && threads > 1 &&
+                              !(effects_.periodic_sides && partition_.axis() < 2);
+        }
+        barrier.wait(t, threads);
+        if (!build_in_domains_) break;
+        build_in_domains(d, barrier);
+        centre = {};
       }
-      barrier.wait(t, threads);
+      // A domain cut anew takes all its state from the shared arrays.
       const bool keep = rebuild_follows && !repartition_;
       d.leave(particles_, keep);
       ThreadDomain::collect(domains_, partition_, particles_, keep, t);
+      if (lists_stale_ && !rebuild_follows)
+        ThreadDomain::collect_build(domains_, partition_, built_reference_, built_skins_, t);
     }
     step_ = reached;
   }
+  if (lists_stale_) {
+    neighbors_.adopt(particles_, built_reference_, std::move(built_skins_));
+    lists_stale_ = false;
+  }
+}
+
+// The stages of ThreadDomain's build, a barrier after each: every domain
+// reads what the others wrote in the stage before.
+void Simulation::build_in_domains(ThreadDomain& domain, TeamBarrier& barrier) {
+  const int t = omp_get_thread_num(), threads = omp_get_num_threads();
+  const int grains = int(particles_.grain_count);
+  domain.begin_build(partition_.axis(), effects_.periodic_sides ? scene_.container.side : 0.0, grains,
+                     grain_radius_max_ + 0.5 * scene_.skin, scene_.skin);
+  barrier.wait(t, threads);
+  domain.measure_speeds(domains_, t, grains, ranked_speeds_);
+  barrier.wait(t, threads);
+  domain.choose_skins(ranked_speeds_, neighbors_, grain_radius_max_, domains_, t);
+  barrier.wait(t, threads);
+  domain.finish_build(domains_, t, particles_, neighbors_, force_parameters_, effects_.rotation);
+#pragma omp master
+  {
+    neighbors_.note_build();
+    lists_stale_ = true;
+  }
+  barrier.wait(t, threads);
+  domain.connect(domains_, partition_);
 }
 
 void Simulation::advance(std::int64_t steps) {

@@ -59,6 +59,7 @@ class Simulation {
   template <class E>
   void store_accelerations();
   void enter_domain(ThreadDomain& domain, TeamBarrier& barrier);
+  void build_in_domains(ThreadDomain& domain, TeamBarrier& barrier);
   Displacement moved(int threads, int parity) const;  // every domain's, since the lists were built
   void rebuild_neighbors();
   void set_force_parameters();
@@ -73,6 +74,14 @@ class Simulation {
   DomainPartition partition_;
   bool repartition_ = true;  // the next region cuts the bed anew
   int builds_since_axis_ = 0;  // since the partition's axis was chosen
+  bool build_in_domains_ = false;  // the domains build the next lists themselves
+  // The lists are the domains' (built_reference_ and built_skins_ are
+  // theirs, collected): the whole bed's follow at the end of the run.
+  bool lists_stale_ = false;
+  Vec3Array built_reference_;
+  AlignedArray<double> built_skins_;
+  std::vector<double> ranked_speeds_;  // the grains' squared speeds, domain after domain
+  double grain_radius_max_ = 0;
   static constexpr int builds_per_axis = 8;
   std::int64_t step_ = 0;
   std::array<double, 3> centre_{};  // of the displacements, as SimulationState::neighbor_centre

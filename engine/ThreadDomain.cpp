@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cstdint>
+#include <cmath>
 #include <utility>
 
 #if defined(__x86_64__)
@@ -21,6 +22,12 @@ constexpr AlignedArray<double> Vec3Array::*axes[] = {&Vec3Array::x, &Vec3Array::
 // copy[first + k] = source[which[k]]: a domain's members, or its ghosts, out of the bed's arrays.
 void take(const AlignedArray<double>& source, AlignedArray<double>& copy, const std::vector<int>& which, int first) {
   for (std::size_t k = 0; k < which.size(); ++k) copy[first + k] = source[which[k]];
+}
+
+// Thread `thread`'s range of the bed's `n` particles, for storing into the
+// shared arrays.
+std::pair<int, int> share(int n, int thread, int threads) {
+  return {int(std::int64_t(n) * thread / threads), int(std::int64_t(n) * (thread + 1) / threads)};
 }
 
 }  // namespace
@@ -99,20 +106,193 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
         if ((p.*state).size()) take(p.*state.*axis, particles.*state.*axis, ghosts_, m);
   }
 
+  reference.resize(m), weight.resize(m);
+  for (auto axis : axes) take(lists.reference().*axis, reference.*axis, members_, 0);
+  take(lists.weights(), weight, members_, 0);
+  ready(k, rotation);
+}
+
+void ThreadDomain::ready(const ForceParameters& k, bool rotation) {
   const std::size_t local_count = particles.size();
   inv_radius_.resize(local_count);
   for (std::size_t i = 0; i < local_count; ++i) inv_radius_[i] = 1.0 / particles.radius[i];
   force = k;
   force.inv_radius = inv_radius_.data();
   contacts.prepare(particles, list, force, rotation);
-  acceleration.resize(m);
-  if (rotation) angular_acceleration.resize(m);
-  reference.resize(m), weight.resize(m);
-  for (auto axis : axes) take(lists.reference().*axis, reference.*axis, members_, 0);
-  take(lists.weights(), weight, members_, 0);
+  acceleration.resize(own());
+  if (rotation) angular_acceleration.resize(own());
   moved[0] = moved[1] = {};
   stride_ = rotation ? 9 : 6;
   for (auto& box : outbox_) box.resize(exported_.size() * stride_);
+}
+
+void ThreadDomain::begin_build(int axis, double periodic_side, int grains, double reach_cap, double skin) {
+  const int m = own();
+  if (periodic_side > 0) {
+    auto wrap = [&](AlignedArray<double>& x) {
+      for (int i = 0; i < m; ++i) x[i] -= periodic_side * std::floor(x[i] / periodic_side + 0.5);
+    };
+    wrap(particles.position.x), wrap(particles.position.y);
+  }
+  axis_ = axis, margin_ = skin;
+  const AlignedArray<double>& x = particles.position.*axes[axis];
+  low_ = Displacement::inf, high_ = -Displacement::inf, reach_bound_ = 0;
+  own_grains_ = int(std::lower_bound(members_.begin(), members_.end(), grains) - members_.begin());
+  for (int i = 0; i < m; ++i) {
+    low_ = std::min(low_, x[i]), high_ = std::max(high_, x[i]);
+    reach_bound_ = std::max(reach_bound_, i < own_grains_ ? reach_cap : particles.radius[i] + 0.5 * skin);
+  }
+  velocity_sum_ = {};
+  NeighborList::add_velocities(particles.velocity, 0, own_grains_, velocity_sum_);
+}
+
+void ThreadDomain::measure_speeds(const std::vector<ThreadDomain>& team, int thread, int grains,
+                                  std::vector<double>& ranked) {
+  NeighborList::VelocitySum sum{};
+  int before = 0;
+  for (std::size_t u = 0; u < team.size(); ++u) {
+    for (int a = 0; a < 3; ++a) sum[a] += team[u].velocity_sum_[a];
+    if (int(u) < thread) before += team[u].own_grains_;
+  }
+  speed2_.resize(own_grains_);
+  NeighborList::relative_speeds2(particles.velocity, 0, own_grains_, NeighborList::mean_velocity(sum, grains),
+                                 speed2_.data());
+  std::copy(speed2_.begin(), speed2_.end(), ranked.begin() + before);
+}
+
+namespace {
+
+// Whether a particle at `x` along the domains' axis, reaching `reach`, may
+// be listed with a member of `domain`, whose extent along it is [low, high].
+bool may_reach(double x, double reach, double low, double high, double bound, double margin) {
+  const double far = reach + bound + margin;
+  return x > low - far && x < high + far;
+}
+
+}  // namespace
+
+void ThreadDomain::choose_skins(std::vector<double> ranked, const NeighborList& lists, double radius_max,
+                                const std::vector<ThreadDomain>& team, int thread) {
+  const int m = own();
+  const double next2 = NeighborList::next_after_fastest(ranked);
+  skins_.resize(m);
+  for (int i = 0; i < m; ++i)
+    skins_[i] = i < own_grains_ ? lists.skin_of(speed2_[i], next2, particles.radius[i], radius_max)
+                                : lists.base_skin();
+  const bool spin = particles.rotating();
+  row_ = spin ? 11 : 8;
+  export_.clear();
+  const AlignedArray<double>& x = particles.position.*axes[axis_];
+  for (int i = 0; i < m; ++i) {
+    const double reach = particles.radius[i] + 0.5 * skins_[i];
+    bool wanted = false;
+    for (std::size_t u = 0; u < team.size(); ++u)
+      wanted = wanted || (int(u) != thread && team[u].own() > 0 &&
+                          may_reach(x[i], reach, team[u].low_, team[u].high_, team[u].reach_bound_, margin_));
+    if (!wanted) continue;
+    const Particles& q = particles;
+    // In the order of Row.
+    const double row[] = {double(members_[i]), q.position.x[i], q.position.y[i], q.position.z[i], skins_[i],
+                          q.velocity.x[i], q.velocity.y[i], q.velocity.z[i],
+                          spin ? q.omega.x[i] : 0.0, spin ? q.omega.y[i] : 0.0, spin ? q.omega.z[i] : 0.0};
+    export_.insert(export_.end(), row, row + row_);
+  }
+}
+
+void ThreadDomain::finish_build(const std::vector<ThreadDomain>& team, int thread, const Particles& p,
+                                const NeighborList& lists, const ForceParameters& k, bool rotation) {
+  const int m = own();
+  // The others' rows that may reach a member, in ascending index.
+  halo_.clear();
+  for (std::size_t u = 0; u < team.size(); ++u) {
+    if (int(u) == thread) continue;
+    // Its stride: a domain without members may hold no Ω (Particles::rotating).
+    const std::vector<double>& rows = team[u].export_;
+    for (std::size_t r = 0; r < rows.size(); r += team[u].row_) {
+      const double* row = rows.data() + r;
+      const double reach = p.radius[std::size_t(row[row_index])] + 0.5 * row[row_skin];
+      if (may_reach(row[row_position + axis_], reach, low_, high_, reach_bound_, margin_)) halo_.push_back(row);
+    }
+  }
+  std::sort(halo_.begin(), halo_.end(),
+            [](const double* a, const double* b) { return a[row_index] < b[row_index]; });
+  // Members and halo merged in ascending index: lists of the near particles
+  // in their own order are in the bed's order.
+  const int h = int(halo_.size()), count = m + h;
+  near_.radius.resize(count), near_.position.x.resize(count), near_.position.y.resize(count);
+  near_.position.z.resize(count), near_skins_.resize(count), near_local_.resize(count);
+  near_.grain_count = 0;
+  for (int a = 0, b = 0, s = 0; s < count; ++s) {
+    const bool member = b == h || (a < m && members_[a] < int(halo_[b][row_index]));
+    const int index = member ? members_[a] : int(halo_[b][row_index]);
+    near_.radius[s] = p.radius[index];
+    near_.grain_count += index < int(p.grain_count);
+    if (member) {
+      near_.position.x[s] = particles.position.x[a], near_.position.y[s] = particles.position.y[a];
+      near_.position.z[s] = particles.position.z[a], near_skins_[s] = skins_[a], near_local_[s] = a++;
+    } else {
+      const double* row = halo_[b];
+      near_.position.x[s] = row[row_position], near_.position.y[s] = row[row_position + 1];
+      near_.position.z[s] = row[row_position + 2], near_skins_[s] = row[row_skin], near_local_[s] = ~b++;
+    }
+  }
+  if (near_lists_.base_skin() != lists.base_skin() || near_lists_.periodic_side() != lists.periodic_side())
+    near_lists_ = NeighborList(lists.base_skin(), lists.periodic_side());
+  near_lists_.build(near_, near_.position, near_skins_);
+
+  // The members' rows, in local indices: the halo particles they name are
+  // the ghosts, numbered in ascending index after the members.
+  const int* offsets = near_lists_.neighbor_offsets().data();
+  const int* neighbors = near_lists_.neighbors().data();
+  ghost_rank_.assign(h, 0);
+  ghosts_.clear(), exported_.clear();
+  offsets_.resize(m + 1);
+  offsets_[0] = 0;
+  for (int s = 0; s < count; ++s) {
+    if (near_local_[s] < 0) continue;
+    const int local = near_local_[s];
+    bool read_elsewhere = false;
+    for (int e = offsets[s]; e < offsets[s + 1]; ++e)
+      if (near_local_[neighbors[e]] < 0) ghost_rank_[~near_local_[neighbors[e]]] = 1, read_elsewhere = true;
+    if (read_elsewhere) exported_.push_back(local);
+    offsets_[local + 1] = offsets_[local] + offsets[s + 1] - offsets[s];
+  }
+  for (int b = 0; b < h; ++b)
+    if (ghost_rank_[b]) ghost_rank_[b] = 1 + int(ghosts_.size()), ghosts_.push_back(int(halo_[b][row_index]));
+  neighbors_.resize(offsets_[m]);
+  for (int s = 0, e_out = 0; s < count; ++s) {
+    if (near_local_[s] < 0) continue;
+    for (int e = offsets[s]; e < offsets[s + 1]; ++e) {
+      const int j = near_local_[neighbors[e]];
+      neighbors_[e_out++] = j >= 0 ? j : m + ghost_rank_[~j] - 1;
+    }
+  }
+  list = {offsets_.data(), neighbors_.data(), m};
+
+  // The ghosts' state, from the rows; radii and masses from `p`, which no
+  // thread writes while the domains run.
+  const int g = int(ghosts_.size());
+  for (const auto& named : particles.arrays()) named.second->resize(std::size_t(m + g));
+  take(p.radius, particles.radius, ghosts_, m), take(p.inv_mass, particles.inv_mass, ghosts_, m);
+  const bool spin = particles.rotating();
+  for (int b = 0; b < h; ++b) {
+    if (!ghost_rank_[b]) continue;
+    const double* row = halo_[b];
+    const int i = m + ghost_rank_[b] - 1;
+    Particles& q = particles;
+    for (int a = 0; a < 3; ++a) {
+      (q.position.*axes[a])[i] = row[row_position + a], (q.velocity.*axes[a])[i] = row[row_velocity + a];
+      if (spin) (q.omega.*axes[a])[i] = row[row_omega + a];
+    }
+  }
+  reference.resize(m), weight.resize(m);
+  const double base = lists.base_skin();
+  for (int i = 0; i < m; ++i) {
+    reference.x[i] = particles.position.x[i], reference.y[i] = particles.position.y[i];
+    reference.z[i] = particles.position.z[i];
+    weight[i] = (base / skins_[i]) * (base / skins_[i]);
+  }
+  ready(k, rotation);
 }
 
 void ThreadDomain::connect(const std::vector<ThreadDomain>& team, const DomainPartition& partition) {
@@ -189,12 +369,24 @@ void ThreadDomain::leave(Particles& p, bool keep) {
   else kept_ = keep;
 }
 
+void ThreadDomain::collect_build(const std::vector<ThreadDomain>& team, const DomainPartition& partition,
+                                 Vec3Array& reference, AlignedArray<double>& skins, int thread) {
+  const std::vector<int>& owner = partition.owner();
+  const std::vector<int>& local = partition.local();
+  const auto [begin, end] = share(int(owner.size()), thread, partition.threads());
+  for (int i = begin; i < end; ++i) {
+    const ThreadDomain& d = team[owner[i]];
+    const int l = local[i];
+    reference.x[i] = d.reference.x[l], reference.y[i] = d.reference.y[l], reference.z[i] = d.reference.z[l];
+    skins[i] = d.skins_[l];
+  }
+}
+
 void ThreadDomain::collect(const std::vector<ThreadDomain>& team, const DomainPartition& partition, Particles& p,
                            bool kept, int thread) {
   const int threads = partition.threads();
   if (threads == 1) return;
-  const int n = int(p.size());
-  const int begin = int(std::int64_t(n) * thread / threads), end = int(std::int64_t(n) * (thread + 1) / threads);
+  const auto [begin, end] = share(int(p.size()), thread, threads);
   const std::vector<int>& owner = partition.owner();
   const std::vector<int>& local = partition.local();
   std::vector<const double*> from(threads);

@@ -1,5 +1,5 @@
 #pragma once
-// One thread's share of the bed between two neighbour builds: the particles
+// One thread's share of the bed between two cuts of it: the particles
 // DomainPartition gives it, integrated in memory of the thread's own, and
 // copies (ghosts) of the other threads' particles that its contacts read.
 //
@@ -38,6 +38,33 @@ class ThreadDomain {
   // Once every domain of the partition's team has entered: where each ghost
   // is published.
   void connect(const std::vector<ThreadDomain>& team, const DomainPartition& partition);
+
+  // A neighbour build in the domains, for a team whose members stay, cut
+  // along an axis that is not periodic: nothing leaves the cores but what
+  // the other domains' lists may need. Four stages, each begun once every
+  // domain has finished the one before, then connect(). The lists and skins
+  // are those NeighborList gives the whole bed: the mean velocity is summed
+  // exactly and the fastest tenth found by selection, so the rebuild
+  // schedule ignores the thread count.
+  // 1. Wraps the members into a periodic box's sides; their extent along
+  //    `axis`, and their grains' velocity sum. `reach_cap` bounds a grain's
+  //    R + s/2 (NeighborList::skins_for).
+  void begin_build(int axis, double periodic_side, int grains, double reach_cap, double skin);
+  // 2. Their grains' squared speeds relative to the team's mean velocity,
+  //    also into the team's `ranked`, domain after domain.
+  void measure_speeds(const std::vector<ThreadDomain>& team, int thread, int grains, std::vector<double>& ranked);
+  // 3. Their skins, the fastest tenth found in `ranked`; published, with
+  //    their state, if another domain's members may reach them.
+  void choose_skins(std::vector<double> ranked, const NeighborList& lists, double radius_max,
+                    const std::vector<ThreadDomain>& team, int thread);
+  // 4. Their lists from their own state and the others' published; ghosts
+  //    and contacts taken as enter() takes them. `p` gives radii and masses.
+  void finish_build(const std::vector<ThreadDomain>& team, int thread, const Particles& p, const NeighborList& lists,
+                    const ForceParameters& k, bool rotation);
+  // Thread `thread`'s share of the bed's positions and skins at the
+  // domains' last build (ranges as collect()).
+  static void collect_build(const std::vector<ThreadDomain>& team, const DomainPartition& partition,
+                            Vec3Array& reference, AlignedArray<double>& skins, int thread);
   // Writes the state of the particles that other domains read into outbox
   // `parity` (the step's parity).
   void publish(int parity);
@@ -84,6 +111,27 @@ class ThreadDomain {
   std::vector<int> ghost_owner_, ghost_slot_;
   std::vector<std::pair<int, int>> read_;  // per owner, the doubles of its outbox read here
   std::vector<double> outbox_[2];
+  void ready(const ForceParameters& k, bool rotation);  // what enter() and finish_build() share
+
+  // A build in the domain (begin_build() to finish_build()):
+  int axis_ = 0;
+  double low_ = 0, high_ = 0;   // the members' extent along the axis
+  double reach_bound_ = 0;      // of their R + s/2
+  double margin_ = 0;           // the base skin: far beyond any rounding of the extent test
+  int own_grains_ = 0;          // members that are grains: the first ones
+  NeighborList::VelocitySum velocity_sum_{};
+  std::vector<double> speed2_;  // of the member grains
+  AlignedArray<double> skins_;  // of the members
+  // What a domain publishes of each member that another domain's members may reach.
+  enum Row { row_index, row_position, row_skin = 4, row_velocity, row_omega = 8 };
+  std::vector<double> export_;
+  int row_ = 0;  // doubles per row: 8, or 11 with Ω
+  std::vector<const double*> halo_;  // the others' rows that reach the members, by index
+  Particles near_;              // members and halo, by index: radii and positions
+  AlignedArray<double> near_skins_;
+  std::vector<int> near_local_;  // per near particle: a member's local index, or ~ its halo rank
+  std::vector<int> ghost_rank_;  // per halo rank: 1 + its rank among the ghosts, or 0 if no member lists it
+  NeighborList near_lists_{0, 0};
 };
 
 }  // namespace segsweep

@@ -74,7 +74,9 @@ const Particles& landed_bed(const Case& c) {
 // layer as the bed settled, so particles next to a slab's faces sum their
 // contacts by list entry. The slabs are cut anew every eighth build and as
 // the threads' measured speeds change (BlockBalance), so the bits are also
-// shown not to depend on the cut.
+// shown not to depend on the cut. Between cuts the domains build their lists
+// themselves: the skins and reference positions they end with are those of
+// one thread's builds on the whole bed.
 TEST_P(Determinism, SameBitsForOneTwoAndThreeThreads) {
   const Scene scene = shaken_scene(GetParam());
   const Particles& bed = landed_bed(GetParam());
@@ -92,6 +94,8 @@ TEST_P(Determinism, SameBitsForOneTwoAndThreeThreads) {
     EXPECT_EQ(first_difference(one.particles(), many.particles()), "") << threads << " threads";
     EXPECT_TRUE(one.particles() == many.particles()) << threads << " threads";
     EXPECT_EQ(one.neighbors().builds(), many.neighbors().builds()) << threads << " threads";
+    EXPECT_TRUE(one.neighbors().skins() == many.neighbors().skins()) << threads << " threads";
+    EXPECT_TRUE(one.neighbors().reference() == many.neighbors().reference()) << threads << " threads";
   }
 }
 
