@@ -10,9 +10,12 @@
 // particles over its busy time; with a fixed cost per step besides the
 // particles' the speeds are off, but the only fixed point is still equal busy
 // times. It moves half way at a time, so that one noisy region does not swing
-// it, and the cut follows only once a boundary would move by 1 % of the bed:
-// a domain whose members stay keeps its state over a neighbour build
-// (ThreadDomain::leave).
+// it, and the cut follows only once a boundary would move by 5 % of the bed:
+// domains whose members stay build their lists themselves (ThreadDomain::
+// begin_build), a cut anew builds them on the whole bed and enters the
+// domains again, twice as dear. With 1 % the bed of a thousand grains was cut
+// anew at one build in four, and two threads ran 1–3 % slower (over the
+// bench's 20 000 steps and over a second of shaking).
 
 #include <algorithm>
 #include <cmath>
@@ -56,7 +59,7 @@ class BlockBalance {
     }
     for (double& s : estimate_) s = s < floor ? floor : s * spare / above;
     for (int t = 1; t < threads; ++t)
-      if (std::abs(edge(estimate_, n, t, threads) - edge(cut_, n, t, threads)) > n / 100) {
+      if (std::abs(edge(estimate_, n, t, threads) - edge(cut_, n, t, threads)) > n / 20) {
         cut_ = estimate_;
         return true;
       }

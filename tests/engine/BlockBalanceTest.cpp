@@ -53,19 +53,22 @@ TEST(BlockBalance, FasterThreadTakesMoreUntilBusyTimesAreEqual) {
   const int first = sizes(balance, 2)[0];
   EXPECT_NEAR(first, n * 0.5 * (0.5 + 2.0 / 3), 1);
   for (int region = 0; region < 20; ++region) measure(balance, {1e-9, 2e-9});
-  // The cut follows the estimate to within 1 % of the bed.
-  EXPECT_NEAR(sizes(balance, 2)[0], n * 2.0 / 3, n / 100 + 1);
+  // The cut follows the estimate to within 5 % of the bed.
+  EXPECT_NEAR(sizes(balance, 2)[0], n * 2.0 / 3, n / 20 + 1);
 }
 
-// Speeds 1 % apart move the estimate by an eighth of a percent of the bed:
-// the cut stays, so blocks keep their state over the build.
+// Speeds 10 % apart move the estimate by 1.2 % of the bed: the cut stays,
+// so the domains keep their members over the build.
 TEST(BlockBalance, SmallDifferencesKeepTheCut) {
   BlockBalance balance;
-  measure(balance, {1e-9, 1.01e-9});
+  measure(balance, {1e-9, 1.1e-9});
   EXPECT_EQ(sizes(balance, 2), (std::vector<int>{500, 500}));
-  // Repeated, the estimate drifts past 1 % of the bed and the cut follows.
-  for (int region = 0; region < 20; ++region) measure(balance, {1e-9, 1.05e-9});
-  EXPECT_GT(sizes(balance, 2)[0], 510);
+  // Repeated, the estimate drifts toward 52.4 % of the bed, still within 5 %.
+  for (int region = 0; region < 20; ++region) measure(balance, {1e-9, 1.1e-9});
+  EXPECT_EQ(sizes(balance, 2), (std::vector<int>{500, 500}));
+  // 25 % apart it drifts toward 55.6 %, past 5 %, and the cut follows.
+  for (int region = 0; region < 20; ++region) measure(balance, {1e-9, 1.25e-9});
+  EXPECT_GT(sizes(balance, 2)[0], 550);
 }
 
 TEST(BlockBalance, ThreadThatTimedNothingLeavesTheCut) {
