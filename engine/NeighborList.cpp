@@ -81,18 +81,25 @@ struct NeighborList::Grid {
   }
 };
 
+namespace {
+
+// Of the fixed point velocities are summed in, in 1/s: a mean far finer than
+// the speeds ranked.
+constexpr double velocity_unit = 1 << 20;
+
+}  // namespace
+
 void NeighborList::add_velocities(const Vec3Array& v, int begin, int end, VelocitySum& sum) {
-  // 2^-20 m/s: a mean far finer than the speeds ranked; bounded, so that a
-  // million grains cannot overflow, and a NaN adds nothing (the health check
-  // sees it).
-  constexpr double unit = 1 << 20, bound = 1e4;
-  auto fixed = [](double c) { return std::abs(c) <= bound ? std::llround(c * unit) : 0LL; };
+  // Bounded, so that a million grains cannot overflow, and a NaN adds
+  // nothing (the health check sees it).
+  constexpr double bound = 1e4;
+  auto fixed = [](double c) { return std::abs(c) <= bound ? std::llround(c * velocity_unit) : 0LL; };
   for (int i = begin; i < end; ++i) sum[0] += fixed(v.x[i]), sum[1] += fixed(v.y[i]), sum[2] += fixed(v.z[i]);
 }
 
 std::array<double, 3> NeighborList::mean_velocity(const VelocitySum& sum, int grains) {
-  constexpr double unit = 1 << 20;
-  return {double(sum[0]) / unit / grains, double(sum[1]) / unit / grains, double(sum[2]) / unit / grains};
+  const double scale = 1 / velocity_unit / grains;
+  return {double(sum[0]) * scale, double(sum[1]) * scale, double(sum[2]) * scale};
 }
 
 void NeighborList::relative_speeds2(const Vec3Array& v, int begin, int end, const std::array<double, 3>& mean,

@@ -337,12 +337,11 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
 void Simulation::build_in_domains(ThreadDomain& domain, TeamBarrier& barrier) {
   const int t = omp_get_thread_num(), threads = omp_get_num_threads();
   const int grains = int(particles_.grain_count);
-  domain.begin_build(partition_.axis(), effects_.periodic_sides ? scene_.container.side : 0.0, grains,
-                     grain_radius_max_ + 0.5 * scene_.skin, scene_.skin);
+  domain.begin_build(neighbors_, partition_.axis(), grains, grain_radius_max_);
   barrier.wait(t, threads);
   domain.measure_speeds(domains_, t, grains, ranked_speeds_);
   barrier.wait(t, threads);
-  domain.choose_skins(ranked_speeds_, neighbors_, grain_radius_max_, domains_, t);
+  domain.choose_skins(ranked_speeds_, neighbors_, domains_, t);
   barrier.wait(t, threads);
   domain.finish_build(domains_, t, particles_, neighbors_, force_parameters_, effects_.rotation);
 #pragma omp master

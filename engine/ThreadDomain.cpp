@@ -126,15 +126,17 @@ void ThreadDomain::ready(const ForceParameters& k, bool rotation) {
   for (auto& box : outbox_) box.resize(exported_.size() * stride_);
 }
 
-void ThreadDomain::begin_build(int axis, double periodic_side, int grains, double reach_cap, double skin) {
+void ThreadDomain::begin_build(const NeighborList& lists, int axis, int grains, double radius_max) {
   const int m = own();
+  const double periodic_side = lists.periodic_side(), skin = lists.base_skin();
+  const double reach_cap = radius_max + 0.5 * skin;
   if (periodic_side > 0) {
     auto wrap = [&](AlignedArray<double>& x) {
       for (int i = 0; i < m; ++i) x[i] -= periodic_side * std::floor(x[i] / periodic_side + 0.5);
     };
     wrap(particles.position.x), wrap(particles.position.y);
   }
-  axis_ = axis, margin_ = skin;
+  axis_ = axis, radius_max_ = radius_max, margin_ = skin;
   const AlignedArray<double>& x = particles.position.*axes[axis];
   low_ = Displacement::inf, high_ = -Displacement::inf, reach_bound_ = 0;
   own_grains_ = int(std::lower_bound(members_.begin(), members_.end(), grains) - members_.begin());
@@ -171,13 +173,13 @@ bool may_reach(double x, double reach, double low, double high, double bound, do
 
 }  // namespace
 
-void ThreadDomain::choose_skins(std::vector<double> ranked, const NeighborList& lists, double radius_max,
+void ThreadDomain::choose_skins(std::vector<double> ranked, const NeighborList& lists,
                                 const std::vector<ThreadDomain>& team, int thread) {
   const int m = own();
   const double next2 = NeighborList::next_after_fastest(ranked);
   skins_.resize(m);
   for (int i = 0; i < m; ++i)
-    skins_[i] = i < own_grains_ ? lists.skin_of(speed2_[i], next2, particles.radius[i], radius_max)
+    skins_[i] = i < own_grains_ ? lists.skin_of(speed2_[i], next2, particles.radius[i], radius_max_)
                                 : lists.base_skin();
   const bool spin = particles.rotating();
   row_ = spin ? 11 : 8;

@@ -47,16 +47,16 @@ class ThreadDomain {
   // exactly and the fastest tenth found by selection, so the rebuild
   // schedule ignores the thread count.
   // 1. Wraps the members into a periodic box's sides; their extent along
-  //    `axis`, and their grains' velocity sum. `reach_cap` bounds a grain's
-  //    R + s/2 (NeighborList::skins_for).
-  void begin_build(int axis, double periodic_side, int grains, double reach_cap, double skin);
+  //    `axis`, and their grains' velocity sum. `radius_max`, the largest
+  //    grain's, bounds a grain's R + s/2 (NeighborList::skins_for).
+  void begin_build(const NeighborList& lists, int axis, int grains, double radius_max);
   // 2. Their grains' squared speeds relative to the team's mean velocity,
   //    also into the team's `ranked`, domain after domain.
   void measure_speeds(const std::vector<ThreadDomain>& team, int thread, int grains, std::vector<double>& ranked);
   // 3. Their skins, the fastest tenth found in `ranked`; published, with
   //    their state, if another domain's members may reach them.
-  void choose_skins(std::vector<double> ranked, const NeighborList& lists, double radius_max,
-                    const std::vector<ThreadDomain>& team, int thread);
+  void choose_skins(std::vector<double> ranked, const NeighborList& lists, const std::vector<ThreadDomain>& team,
+                    int thread);
   // 4. Their lists from their own state and the others' published; ghosts
   //    and contacts taken as enter() takes them. `p` gives radii and masses.
   void finish_build(const std::vector<ThreadDomain>& team, int thread, const Particles& p, const NeighborList& lists,
@@ -115,6 +115,7 @@ class ThreadDomain {
 
   // A build in the domain (begin_build() to finish_build()):
   int axis_ = 0;
+  double radius_max_ = 0;       // the largest grain's
   double low_ = 0, high_ = 0;   // the members' extent along the axis
   double reach_bound_ = 0;      // of their R + s/2
   double margin_ = 0;           // the base skin: far beyond any rounding of the extent test
