@@ -8,7 +8,12 @@
 // image: two comparisons, no division and no floor (which cost more than the
 // contact law itself and keep the force loop out of SIMD lanes).
 
+#include <cmath>
+
 namespace segsweep {
+
+// A coordinate wrapped into [−side/2, side/2), at a neighbour build.
+inline double wrapped(double coordinate, double side) { return coordinate - side * std::floor(coordinate / side + 0.5); }
 
 inline double minimum_image(double separation, double side) {
   const double half = 0.5 * side;

@@ -13,6 +13,7 @@
 
 #include "CorePinning.h"
 #include "GearIntegrator.h"
+#include "PeriodicImage.h"
 #include "TeamBarrier.h"
 #include "VerletIntegrator.h"
 
@@ -125,7 +126,7 @@ void Simulation::rebuild_neighbors() {
   if (effects_.periodic_sides) {
     const double side = scene_.container.side;
     auto wrap = [side](AlignedArray<double>& x) {
-      for (double& c : x) c -= side * std::floor(c / side + 0.5);
+      for (double& c : x) c = wrapped(c, side);
     };
     wrap(particles_.position.x);
     wrap(particles_.position.y);
@@ -198,9 +199,9 @@ void Simulation::store_accelerations() {
 // ghosts), or rebuild the lists (min and max are exact, so the rebuild
 // schedule ignores the thread count). The domains rebuild them themselves
 // (ThreadDomain::begin_build), unless the bed is to be cut anew: then the
-// region ends, and the lists are built on the whole bed. Outboxes and displacements alternate
-// between two copies, so a thread may publish step s + 1 while another still
-// reads step s. Synchronisation dominates a step of a thousand particles on
+// region ends, and the lists are built on the whole bed. Outboxes and
+// displacements alternate between two copies, so a thread may publish step
+// s + 1 while another still reads step s. Synchronisation dominates a step of a thousand particles on
 // two cores, so a step has one barrier, no fork or join, and no system call
 // (TeamBarrier).
 template <class Integrator, class E>

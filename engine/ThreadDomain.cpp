@@ -1,9 +1,10 @@
 #include "ThreadDomain.h"
 
+#include "PeriodicImage.h"
+
 #include <algorithm>
 #include <bit>
 #include <cstdint>
-#include <cmath>
 #include <utility>
 
 #if defined(__x86_64__)
@@ -130,12 +131,9 @@ void ThreadDomain::begin_build(const NeighborList& lists, int axis, int grains, 
   const int m = own();
   const double periodic_side = lists.periodic_side(), skin = lists.base_skin();
   const double reach_cap = radius_max + 0.5 * skin;
-  if (periodic_side > 0) {
-    auto wrap = [&](AlignedArray<double>& x) {
-      for (int i = 0; i < m; ++i) x[i] -= periodic_side * std::floor(x[i] / periodic_side + 0.5);
-    };
-    wrap(particles.position.x), wrap(particles.position.y);
-  }
+  if (periodic_side > 0)
+    for (auto axis : {&Vec3Array::x, &Vec3Array::y})
+      for (int i = 0; i < m; ++i) (particles.position.*axis)[i] = wrapped((particles.position.*axis)[i], periodic_side);
   axis_ = axis, radius_max_ = radius_max, margin_ = skin;
   const AlignedArray<double>& x = particles.position.*axes[axis];
   low_ = Displacement::inf, high_ = -Displacement::inf, reach_bound_ = 0;
@@ -250,9 +248,12 @@ void ThreadDomain::finish_build(const std::vector<ThreadDomain>& team, int threa
   ghosts_.clear(), exported_.clear();
   offsets_.resize(m + 1);
   offsets_[0] = 0;
+  reference.resize(m), weight.resize(m);
   for (int s = 0; s < count; ++s) {
     if (near_local_[s] < 0) continue;
     const int local = near_local_[s];
+    for (auto axis : axes) (reference.*axis)[local] = (near_lists_.reference().*axis)[s];
+    weight[local] = near_lists_.weights()[s];
     bool read_elsewhere = false;
     for (int e = offsets[s]; e < offsets[s + 1]; ++e)
       if (near_local_[neighbors[e]] < 0) ghost_rank_[~near_local_[neighbors[e]]] = 1, read_elsewhere = true;
@@ -286,13 +287,6 @@ void ThreadDomain::finish_build(const std::vector<ThreadDomain>& team, int threa
       (q.position.*axes[a])[i] = row[row_position + a], (q.velocity.*axes[a])[i] = row[row_velocity + a];
       if (spin) (q.omega.*axes[a])[i] = row[row_omega + a];
     }
-  }
-  reference.resize(m), weight.resize(m);
-  const double base = lists.base_skin();
-  for (int i = 0; i < m; ++i) {
-    reference.x[i] = particles.position.x[i], reference.y[i] = particles.position.y[i];
-    reference.z[i] = particles.position.z[i];
-    weight[i] = (base / skins_[i]) * (base / skins_[i]);
   }
   ready(k, rotation);
 }
