@@ -161,7 +161,7 @@ void Simulation::enter_domain(ThreadDomain& domain, TeamBarrier& barrier) {
 
 Displacement Simulation::moved(int threads, int parity) const {
   Displacement all;
-  for (int t = 0; t < threads; ++t) all.include(domains_[t].moved[parity]);
+  for (int t = 0; t < threads; ++t) all.include(domains_[t].moved[parity].displacement);
   return all;
 }
 
@@ -192,18 +192,19 @@ void Simulation::store_accelerations() {
 }
 
 // One parallel region from one cut of the bed into domains to the next, one
-// barrier a step: each thread computes the forces on its domain, corrects
-// and predicts it, notes how far it moved since the build and publishes what
-// the other domains read; after the barrier every thread reads every
-// domain's displacement and takes the same decision: go on (reading its
-// ghosts), or rebuild the lists (min and max are exact, so the rebuild
-// schedule ignores the thread count). The domains rebuild them themselves
-// (ThreadDomain::begin_build), unless the bed is to be cut anew: then the
-// region ends, and the lists are built on the whole bed. Outboxes and
-// displacements alternate between two copies, so a thread may publish step
-// s + 1 while another still reads step s. Synchronisation dominates a step of a thousand particles on
-// two cores, so a step has one barrier, no fork or join, and no system call
-// (TeamBarrier).
+// wait a step: each thread computes the forces on its domain, corrects and
+// predicts it, notes how far it moved since the build, publishes what the
+// other domains read and stamps its displacement with the step; once every
+// domain's is stamped, every thread reads them all and takes the same
+// decision: go on (reading its ghosts), or rebuild the lists (min and max are
+// exact, so the rebuild schedule ignores the thread count). The domains
+// rebuild them themselves (ThreadDomain::begin_build), unless the bed is to
+// be cut anew: then the region ends, and the lists are built on the whole
+// bed. Outboxes and displacements alternate between two copies, so a thread
+// may publish step s + 1 while another still reads step s. Synchronisation
+// dominates a step of a thousand particles on two cores, so a step waits
+// once, for the stamps (StampedDisplacement), with no fork or join and no
+// system call.
 template <class Integrator, class E>
 void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   if (steps <= 0) return;
@@ -219,7 +220,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       int begin, end;
       balance_.block(n, omp_get_thread_num(), omp_get_num_threads(), begin, end);
       integrator.template predict<E::rotation>(q, begin, end);
-      domains_[omp_get_thread_num()].moved[0] =
+      domains_[omp_get_thread_num()].moved[0].displacement =
           displacement(particles_.position, neighbors_.reference(), neighbors_.weights(), begin, end, centre_);
 #pragma omp master
       used_threads = omp_get_num_threads();
@@ -258,9 +259,8 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         // The first step's ghosts came with the domain.
         find_own_contacts<E>(d.particles, d.force, d.contacts);
         compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
-        // One step in eight is timed, from the end of a wait at the barrier
-        // to the start of the next: its two clock reads cost about 1 % of a
-        // step.
+        // One step in eight is timed, from the end of a step's wait to the
+        // start of the next: its two clock reads cost about 1 % of a step.
         using Clock = std::chrono::steady_clock;
         Clock::time_point resumed{};
         Clock::duration busy{};
@@ -273,19 +273,20 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
                                   d.angular_acceleration);
           if (step + 1 == last) {
             integrator.template correct<E::rotation, false>(q, 0, own, acceleration, angular);
-            d.moved[parity] = {};
+            d.moved[parity].displacement = {};
           } else {
             integrator.template correct<E::rotation, true>(q, 0, own, acceleration, angular);
-            d.moved[parity] = displacement(d.particles.position, d.reference, d.weight, 0, own, centre);
+            d.moved[parity].displacement = displacement(d.particles.position, d.reference, d.weight, 0, own, centre);
             d.publish(parity);
           }
           ++step;
           // The next step's own contacts, found while the others publish;
           // lost if the lists must be rebuilt.
-          barrier.arrive(t);
+          d.moved[parity].stamp(step);
           if (step < last) find_own_contacts<E>(d.particles, d.force, d.contacts);
           if (timed) busy += Clock::now() - resumed;
-          barrier.pass(t, threads);
+          for (int u = 0; u < threads; ++u)
+            if (u != t) domains_[u].moved[parity].await(step);
           timed = threads > 1 && (step & 7) == 0;
           if (timed) resumed = Clock::now();
           const Displacement all = moved(threads, parity);

@@ -1,8 +1,9 @@
 #pragma once
 // A barrier for the threads of one parallel region that stays in user space.
 // libgomp's makes a futex system call at every barrier, even when no thread
-// sleeps: on a bed of a thousand grains, with a barrier every step, that was
-// a quarter of the step. This is a dissemination barrier: in round r each thread
+// sleeps: when each step of a thousand grains passed one, that was a quarter
+// of the step (a step now waits on StampedDisplacement; the barriers stand
+// between the stages of a neighbour build). This is a dissemination barrier: in round r each thread
 // raises its own flag and waits for the flag of the thread 2^r below it, so a
 // team of T threads passes in ⌈log2 T⌉ one-way cache-line transfers, and every
 // flag has one writer. Flags count barriers passed, so nothing is ever reset.
@@ -22,20 +23,10 @@ class TeamBarrier {
 
   // Called by every thread of a team of `threads`, with its omp_get_thread_num().
   void wait(int thread, int threads) {
-    arrive(thread);
-    pass(thread, threads);
-  }
-  // wait() in two halves, for a thread with work to do between them that
-  // neither needs the others' arrival nor shows them anything new: arrive()
-  // signals, pass() returns once every thread has arrived.
-  void arrive(int thread) {
     Flags& mine = flags_[thread];
-    mine.round[0].store(++mine.passed, std::memory_order_release);
-  }
-  void pass(int thread, int threads) {
-    Flags& mine = flags_[thread];
+    ++mine.passed;
     for (int r = 0, distance = 1; distance < threads; ++r, distance *= 2) {
-      if (r > 0) mine.round[r].store(mine.passed, std::memory_order_release);
+      mine.round[r].store(mine.passed, std::memory_order_release);
       const Flags& other = flags_[(thread - distance + threads) % threads];
       // More threads than free cores: give the core to the thread awaited.
       for (int spin = 0; other.round[r].load(std::memory_order_acquire) < mine.passed; ++spin)

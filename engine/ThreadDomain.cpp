@@ -122,7 +122,7 @@ void ThreadDomain::ready(const ForceParameters& k, bool rotation) {
   contacts.prepare(particles, list, force, rotation);
   acceleration.resize(own());
   if (rotation) angular_acceleration.resize(own());
-  moved[0] = moved[1] = {};
+  moved[0].displacement = moved[1].displacement = {};
   stride_ = rotation ? 9 : 6;
   for (auto& box : outbox_) box.resize(exported_.size() * stride_);
 }

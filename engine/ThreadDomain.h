@@ -24,6 +24,7 @@
 #include "ForceLoop.h"
 #include "NeighborList.h"
 #include "Particles.h"
+#include "StampedDisplacement.h"
 
 namespace segsweep {
 
@@ -95,7 +96,7 @@ class ThreadDomain {
   Vec3Array acceleration, angular_acceleration;
   Vec3Array reference;    // the domain's positions at the neighbour build
   AlignedArray<double> weight;  // and its displacements' weights (NeighborList::weights)
-  Displacement moved[2];  // since the build, at the last two steps (by parity)
+  StampedDisplacement moved[2];  // since the build, at the last two steps (by parity)
 
  private:
   int stride_ = 0;        // doubles per published particle

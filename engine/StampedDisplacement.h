@@ -1,0 +1,57 @@
+#pragma once
+// A domain's displacement at the end of a step, stamped with the step: the
+// other domains wait for the stamp where they would wait at a barrier. A
+// barrier's flag and then the displacement were two cache-line transfers
+// between cores, one after the other, on every step; here the two lines the
+// displacement spans cross together, as the waiter asks for both at once.
+//
+// The one who writes a copy again (two steps on: there are two by parity) has
+// waited for the reader's next stamp, so a reader never sees a newer one
+// than the step it waits for.
+
+#include <atomic>
+#include <cstdint>
+#include <thread>
+
+#include "NeighborList.h"
+
+namespace segsweep {
+
+class alignas(64) StampedDisplacement {
+  // A stamp in each of the two lines, so that a waiter asks for both.
+  std::atomic<std::int64_t> head_{-1};
+
+ public:
+  Displacement displacement;
+
+  StampedDisplacement() = default;
+  // Domains are copied only while no thread steps them.
+  StampedDisplacement(const StampedDisplacement& other) { *this = other; }
+  StampedDisplacement& operator=(const StampedDisplacement& other) {
+    displacement = other.displacement;
+    head_.store(other.head_.load(std::memory_order_relaxed), std::memory_order_relaxed);
+    tail_.store(other.tail_.load(std::memory_order_relaxed), std::memory_order_relaxed);
+    return *this;
+  }
+
+  // After the owner has written `displacement`, and whatever else the step
+  // publishes.
+  void stamp(std::int64_t step) {
+    tail_.store(step, std::memory_order_release);
+    head_.store(step, std::memory_order_release);
+  }
+  // Returns once `step` is stamped.
+  void await(std::int64_t step) const {
+    // More threads than free cores: give the core to the thread awaited.
+    for (int spin = 0; head_.load(std::memory_order_acquire) < step || tail_.load(std::memory_order_acquire) < step;
+         ++spin)
+      if (spin > 4096) std::this_thread::yield();
+  }
+
+ private:
+  std::atomic<std::int64_t> tail_{-1};
+};
+
+static_assert(sizeof(StampedDisplacement) == 128, "the stamps must sit in the first and the last of two lines");
+
+}  // namespace segsweep
