@@ -11,9 +11,9 @@
 
 #include <atomic>
 #include <cstdint>
-#include <thread>
 
 #include "NeighborList.h"
+#include "SpinWait.h"
 
 namespace segsweep {
 
@@ -42,10 +42,9 @@ class alignas(64) StampedDisplacement {
   }
   // Returns once `step` is stamped.
   void await(std::int64_t step) const {
-    // More threads than free cores: give the core to the thread awaited.
-    for (int spin = 0; head_.load(std::memory_order_acquire) < step || tail_.load(std::memory_order_acquire) < step;
-         ++spin)
-      if (spin > 4096) std::this_thread::yield();
+    spin_until([&] {
+      return head_.load(std::memory_order_acquire) >= step && tail_.load(std::memory_order_acquire) >= step;
+    });
   }
 
  private:

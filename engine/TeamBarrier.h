@@ -2,17 +2,19 @@
 // A barrier for the threads of one parallel region that stays in user space.
 // libgomp's makes a futex system call at every barrier, even when no thread
 // sleeps: when each step of a thousand grains passed one, that was a quarter
-// of the step (a step now waits on StampedDisplacement; the barriers stand
-// between the stages of a neighbour build). This is a dissemination barrier: in round r each thread
-// raises its own flag and waits for the flag of the thread 2^r below it, so a
-// team of T threads passes in ⌈log2 T⌉ one-way cache-line transfers, and every
-// flag has one writer. Flags count barriers passed, so nothing is ever reset.
+// of the step (a step now waits on StampedDisplacement; these barriers stand
+// between the stages of a neighbour build). This is a dissemination barrier:
+// in round r each thread raises its own flag and waits for the flag of the
+// thread 2^r below it, so a team of T threads passes in ⌈log2 T⌉ one-way
+// cache-line transfers, and every flag has one writer. Flags count barriers
+// passed, so nothing is ever reset.
 
 #include <algorithm>
 #include <atomic>
 #include <cstdint>
 #include <memory>
-#include <thread>
+
+#include "SpinWait.h"
 
 namespace segsweep {
 
@@ -28,9 +30,7 @@ class TeamBarrier {
     for (int r = 0, distance = 1; distance < threads; ++r, distance *= 2) {
       mine.round[r].store(mine.passed, std::memory_order_release);
       const Flags& other = flags_[(thread - distance + threads) % threads];
-      // More threads than free cores: give the core to the thread awaited.
-      for (int spin = 0; other.round[r].load(std::memory_order_acquire) < mine.passed; ++spin)
-        if (spin > 4096) std::this_thread::yield();
+      spin_until([&] { return other.round[r].load(std::memory_order_acquire) >= mine.passed; });
     }
   }
 
