@@ -6,7 +6,6 @@
 
 #include <cstdint>
 #include <thread>
-#include <vector>
 
 #include "StampedDisplacement.h"
 
