@@ -104,7 +104,7 @@ void add_contact_command(CLI::App& app) {
 namespace {
 
 struct BenchOptions {
-  int grains = 1000;
+  std::vector<int> grains{1000};
   std::int64_t steps = 20000;
   std::vector<int> threads{1};
   int repeats = 1;
@@ -116,10 +116,10 @@ struct BenchOptions {
   std::string integrator = "gear";
 };
 
-Scene bench_scene(const BenchOptions& o) {
+Scene bench_scene(const BenchOptions& o, int grains) {
   Scene scene;
-  scene.bed.grain_count = o.grains;
-  scene.container.radius = 0.01 * std::sqrt(o.grains / 1000.0);
+  scene.bed.grain_count = grains;
+  scene.container.radius = 0.01 * std::sqrt(grains / 1000.0);
   scene.bed.settle_time = o.settle_time;
   scene.vibration = {2e-3, 30};
   scene.integrator = parse_integrator(o.integrator);
@@ -184,13 +184,15 @@ void add_bench_command(CLI::App& app) {
   auto options = std::make_shared<BenchOptions>();
   CLI::App* cmd = app.add_subcommand(
       "bench", "Shake the settled paper scene (f = 30 Hz, A = 2 mm, dt = 5 us) and print particle-steps per second");
-  cmd->add_option("--grains", options->grains, "small grains (cylinder widened to keep the bed height)")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--grains", options->grains,
+                  "small grains (cylinder widened to keep the bed height); several, e.g. 1000,20000, compare their "
+                  "cost per particle-step")
+      ->delimiter(',')->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--steps", options->steps, "shaking steps to time")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--threads", options->threads, "OpenMP thread counts to compare, e.g. 1,2")
       ->delimiter(',')->check(CLI::PositiveNumber);
   cmd->add_option("--repeats", options->repeats,
-                 "rounds over the thread counts, alternating their order; medians are printed")
+                 "rounds over the beds and thread counts, alternating their order; medians are printed")
       ->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--settle-time", options->settle_time, "upper bound on settling before timing [s]")
       ->check(CLI::PositiveNumber)->capture_default_str();
@@ -204,70 +206,103 @@ void add_bench_command(CLI::App& app) {
   cmd->add_flag("--json", options->json, "print JSON");
   cmd->callback([options] {
     const BenchOptions& o = *options;
-    const Scene scene = bench_scene(o);
-    const auto settle_start = std::chrono::steady_clock::now();
-    const SettledBed bed = settle(scene);
-    const double settle_seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - settle_start).count();
+    struct Bed {
+      int grains;
+      Scene scene;
+      SettledBed settled;
+      double settle_seconds;
+    };
+    std::vector<Bed> beds;
+    for (int grains : o.grains) {
+      Bed bed{grains, bench_scene(o, grains), {}, 0};
+      const auto settle_start = std::chrono::steady_clock::now();
+      bed.settled = settle(bed.scene);
+      bed.settle_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - settle_start).count();
+      beds.push_back(std::move(bed));
+    }
     // On a shared machine the speed drifts within minutes, so the rounds
-    // alternate the order of the thread counts, and each round's speedup is
-    // taken within the round.
+    // alternate the order of the runs (each bed at each thread count), and
+    // each round's speedup and cost ratio are taken within the round.
+    struct Run {
+      std::size_t bed;
+      int threads;
+      std::vector<BenchTiming> timings;
+      std::vector<double> speedups, cost_ratios;
+    };
+    std::vector<Run> runs;
+    for (std::size_t b = 0; b < beds.size(); ++b)
+      for (int threads : o.threads) runs.push_back({b, threads, {}, {}, {}});
     const std::size_t counts = o.threads.size();
-    std::vector<std::vector<BenchTiming>> timings(counts);
-    std::vector<std::vector<double>> speedups(counts);
     for (int round = 0; round < o.repeats; ++round) {
-      for (std::size_t c = 0; c < counts; ++c) {
-        const std::size_t which = round % 2 ? counts - 1 - c : c;
-        timings[which].push_back(time_bench(scene, bed.particles, o.threads[which], o.steps));
+      for (std::size_t c = 0; c < runs.size(); ++c) {
+        Run& run = runs[round % 2 ? runs.size() - 1 - c : c];
+        run.timings.push_back(time_bench(beds[run.bed].scene, beds[run.bed].settled.particles, run.threads, o.steps));
       }
-      for (std::size_t c = 0; c < counts; ++c) speedups[c].push_back(timings[c].back().rate / timings[0].back().rate);
+      // Against the bed's first thread count, and the first bed's at this thread count.
+      for (std::size_t c = 0; c < runs.size(); ++c) {
+        const double rate = runs[c].timings.back().rate;
+        runs[c].speedups.push_back(rate / runs[c - c % counts].timings.back().rate);
+        runs[c].cost_ratios.push_back(runs[c % counts].timings.back().rate / rate);
+      }
     }
     auto median_of = [](const std::vector<BenchTiming>& t, double BenchTiming::*field) {
       std::vector<double> v;
       for (const BenchTiming& x : t) v.push_back(x.*field);
       return median(v);
     };
-    nlohmann::json runs = nlohmann::json::array();
-    for (std::size_t c = 0; c < counts; ++c) {
-      nlohmann::json run{{"threads", o.threads[c]},
-                         {"seconds", median_of(timings[c], &BenchTiming::seconds)},
-                         {"particle_steps_per_second", median_of(timings[c], &BenchTiming::rate)},
-                         {"cpu_ns_per_particle_step", median_of(timings[c], &BenchTiming::cpu_ns)},
-                         {"speedup", median(speedups[c])},
-                         {"steps_per_neighbor_build", median_of(timings[c], &BenchTiming::steps_per_build)}};
+    nlohmann::json bed_reports = nlohmann::json::array(), run_reports = nlohmann::json::array();
+    for (const Bed& bed : beds)
+      bed_reports.push_back({{"grains", bed.grains},
+                             {"particles", bed.settled.particles.size()},
+                             {"settle_seconds", bed.settle_seconds},
+                             {"settle_time", bed.settled.time},
+                             {"settled", bed.settled.quiet}});
+    for (const Run& run : runs) {
+      nlohmann::json report{{"grains", beds[run.bed].grains},
+                            {"threads", run.threads},
+                            {"seconds", median_of(run.timings, &BenchTiming::seconds)},
+                            {"particle_steps_per_second", median_of(run.timings, &BenchTiming::rate)},
+                            {"cpu_ns_per_particle_step", median_of(run.timings, &BenchTiming::cpu_ns)},
+                            {"speedup", median(run.speedups)},
+                            {"cost_ratio", median(run.cost_ratios)},
+                            {"steps_per_neighbor_build", median_of(run.timings, &BenchTiming::steps_per_build)}};
       if (o.repeats > 1) {
-        run["rounds"] = nlohmann::json::array();
+        report["rounds"] = nlohmann::json::array();
         for (int r = 0; r < o.repeats; ++r)
-          run["rounds"].push_back({{"particle_steps_per_second", timings[c][r].rate}, {"speedup", speedups[c][r]}});
+          report["rounds"].push_back({{"particle_steps_per_second", run.timings[r].rate},
+                                      {"speedup", run.speedups[r]},
+                                      {"cost_ratio", run.cost_ratios[r]}});
       }
-      runs.push_back(run);
+      run_reports.push_back(report);
     }
     const bool threaded = std::any_of(o.threads.begin(), o.threads.end(), [](int t) { return t > 1; });
-    nlohmann::json out{{"grains", o.grains},
-                       {"particles", bed.particles.size()},
-                       {"steps", o.steps},
+    nlohmann::json out{{"steps", o.steps},
                        {"repeats", o.repeats},
                        {"integrator", o.integrator},
-                       {"settle_seconds", settle_seconds},
-                       {"settle_time", bed.time},
-                       {"settled", bed.quiet},
-                       {"runs", runs}};
+                       {"beds", bed_reports},
+                       {"runs", run_reports}};
     if (threaded) out["core_round_trip_ns"] = core_round_trip_ns();
     if (o.json) {
       std::cout << out.dump(2) << "\n";
-    } else {
-      std::cout << "segsweep bench: " << bed.particles.size() << " particles, " << o.steps << " steps, "
-                << o.integrator << "; settled in " << bed.time << " s simulated (" << settle_seconds
-                << " s wall)" << (o.repeats > 1 ? ", medians of " + std::to_string(o.repeats) + " rounds" : "")
-                << "\n";
-      for (const auto& run : runs)
-        std::cout << "  threads " << run["threads"] << ": " << run["particle_steps_per_second"].get<double>()
-                  << " particle-steps/s  (x" << run["speedup"].get<double>() << "), "
-                  << run["cpu_ns_per_particle_step"].get<double>() << " CPU ns per particle-step\n";
-      if (threaded)
-        std::cout << "  a cache line goes to the other thread's core and back in "
-                  << out["core_round_trip_ns"].get<double>() << " ns\n";
+      return;
     }
+    std::cout << "segsweep bench: " << o.steps << " steps, " << o.integrator
+              << (o.repeats > 1 ? ", medians of " + std::to_string(o.repeats) + " rounds" : "") << "\n";
+    for (std::size_t b = 0; b < beds.size(); ++b) {
+      std::cout << "  " << beds[b].settled.particles.size() << " particles, settled in " << beds[b].settled.time
+                << " s simulated (" << beds[b].settle_seconds << " s wall)\n";
+      for (const auto& run : run_reports) {
+        if (run["grains"] != beds[b].grains) continue;
+        std::cout << "    threads " << run["threads"] << ": " << run["particle_steps_per_second"].get<double>()
+                  << " particle-steps/s  (x" << run["speedup"].get<double>() << "), "
+                  << run["cpu_ns_per_particle_step"].get<double>() << " CPU ns per particle-step";
+        if (b > 0) std::cout << ", x" << run["cost_ratio"].get<double>() << " the first bed's cost per particle-step";
+        std::cout << "\n";
+      }
+    }
+    if (threaded)
+      std::cout << "  a cache line goes to the other thread's core and back in "
+                << out["core_round_trip_ns"].get<double>() << " ns\n";
   });
 }
 

@@ -44,6 +44,36 @@ TEST(BenchTest, RepeatsReportTheMediansOfTheirRounds) {
   for (const auto& round : report["runs"][0]["rounds"]) EXPECT_EQ(round["speedup"].get<double>(), 1.0);
 }
 
+// How the cost per particle-step grows with the bed: each bed's rounds
+// against the first bed's at the same thread count, within the round.
+TEST(BenchTest, BedsCompareTheirCostPerParticleStepWithinEachRound) {
+  const auto out = run(std::string(SEGSWEEP_BINARY) +
+                       " bench --grains 100,300 --steps 200 --settle-time 0.02 --threads 1,2 --repeats 3 --json");
+  ASSERT_EQ(out.status, 0) << out.text;
+  const auto report = nlohmann::json::parse(out.text);
+  ASSERT_EQ(report["beds"].size(), 2u);
+  EXPECT_EQ(report["beds"][0]["grains"], 100);
+  EXPECT_EQ(report["beds"][1]["particles"], 301);
+  const auto& runs = report["runs"];
+  ASSERT_EQ(runs.size(), 4u);  // bed by bed, each at every thread count
+  for (std::size_t c = 0; c < runs.size(); ++c) {
+    EXPECT_EQ(runs[c]["grains"], c < 2 ? 100 : 300);
+    EXPECT_EQ(runs[c]["threads"], c % 2 ? 2 : 1);
+    std::vector<double> ratios, speedups;
+    for (int r = 0; r < 3; ++r) {
+      const double rate = runs[c]["rounds"][r]["particle_steps_per_second"];
+      const double first_bed = runs[c % 2]["rounds"][r]["particle_steps_per_second"];
+      const double first_count = runs[c - c % 2]["rounds"][r]["particle_steps_per_second"];
+      EXPECT_EQ(runs[c]["rounds"][r]["cost_ratio"].get<double>(), first_bed / rate);
+      EXPECT_EQ(runs[c]["rounds"][r]["speedup"].get<double>(), rate / first_count);
+      ratios.push_back(first_bed / rate), speedups.push_back(rate / first_count);
+    }
+    EXPECT_EQ(runs[c]["cost_ratio"].get<double>(), median(ratios));
+    EXPECT_EQ(runs[c]["speedup"].get<double>(), median(speedups));
+    if (c < 2) EXPECT_EQ(runs[c]["cost_ratio"].get<double>(), 1.0);
+  }
+}
+
 TEST(BenchTest, RefusesZeroRepeats) {
   const auto out = run(std::string(SEGSWEEP_BINARY) + " bench --repeats 0");
   EXPECT_NE(out.status, 0);
