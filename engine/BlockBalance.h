@@ -10,12 +10,10 @@
 // particles over its busy time; with a fixed cost per step besides the
 // particles' the speeds are off, but the only fixed point is still equal busy
 // times. It moves half way at a time, so that one noisy region does not swing
-// it, and the cut follows only once a boundary would move by 5 % of the bed:
-// domains whose members stay build their lists themselves (ThreadDomain::
-// begin_build), a cut anew builds them on the whole bed and enters the
-// domains again, twice as dear. With 1 % the bed of a thousand grains was cut
-// anew at one build in four, and two threads ran 1–3 % slower (over the
-// bench's 20 000 steps and over a second of shaking).
+// it, and the cut follows only once a boundary would move by 5 % of the bed,
+// at the next build, where the domains trade the particles that change
+// slabs (ThreadDomain::take_slab). Moving it at 2 % ran no faster on a
+// thousand grains (four alternating rounds of the bench's 20 000 steps).
 
 #include <algorithm>
 #include <cmath>

@@ -21,20 +21,26 @@ void DomainPartition::cut(const Particles& p, const NeighborList& lists, const B
   long fewest = -1;
   for (int axis = 0; axis < 3 && threads > 1; ++axis) {
     if (!choose_axis && axis != axis_) continue;
-    // Each slab's particles, not their order within it: a selection per cut.
     keyed_.resize(n);
     for (int i = 0; i < n; ++i) keyed_[i] = {(*coordinates[axis])[i], i};
-    trial_.resize(n);
-    int begin = 0, end = 0;
-    for (int t = 0; t < threads; ++t) {
-      balance.block(n, t, threads, begin, end);
-      if (end < n) std::nth_element(keyed_.begin() + begin, keyed_.begin() + end, keyed_.end());
-      for (int k = begin; k < end; ++k) trial_[keyed_[k].second] = t;
-    }
+    slabs(keyed_, balance, threads, trial_);
     const long count = choose_axis ? across(trial_, lists) : 0;
     if (fewest < 0 || count < fewest) fewest = count, axis_ = axis, std::swap(trial_, owner_);
   }
   assign_members(threads);
+}
+
+void DomainPartition::slabs(std::vector<std::pair<double, int>>& keyed, const BlockBalance& balance, int threads,
+                            std::vector<int>& owner) {
+  // Each slab's particles, not their order within it: a selection per slab.
+  const int n = int(keyed.size());
+  owner.resize(n);
+  int begin = 0, end = 0;
+  for (int t = 0; t < threads; ++t) {
+    balance.block(n, t, threads, begin, end);
+    if (end < n) std::nth_element(keyed.begin() + begin, keyed.begin() + end, keyed.end());
+    for (int k = begin; k < end; ++k) owner[keyed[k].second] = t;
+  }
 }
 
 void DomainPartition::assign_members(int threads) {

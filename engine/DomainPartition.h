@@ -27,6 +27,17 @@ class DomainPartition {
   // the last cut's axis (a cut for new shares).
   void cut(const Particles& particles, const NeighborList& lists, const BlockBalance& balance, int threads,
            bool choose_axis);
+  // The slabs of a team of `threads` from (coordinate, particle) pairs
+  // along an axis, one per particle: per particle, its slab's thread. Each
+  // slab is a run of ranks in the order of the pairs, which are distinct, so
+  // any order of `keyed` gives the same slabs.
+  static void slabs(std::vector<std::pair<double, int>>& keyed, const BlockBalance& balance, int threads,
+                    std::vector<int>& owner);
+  // Takes `owner` (slabs() along the same axis) as the new cut.
+  void reassign(const std::vector<int>& owner) {
+    owner_ = owner;
+    assign_members(threads());
+  }
 
   int threads() const { return int(members_.size()); }
   int axis() const { return axis_; }  // the slabs' normal

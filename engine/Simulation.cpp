@@ -150,6 +150,7 @@ void Simulation::enter_domain(ThreadDomain& domain, TeamBarrier& barrier) {
       const bool choose_axis = new_team || builds_since_axis_ >= builds_per_axis;
       partition_.cut(particles_, neighbors_, balance_, threads, choose_axis);
       if (choose_axis) builds_since_axis_ = 0;
+      builds_since_cut_ = 0;
       repartition_ = false;
     }
     barrier.wait(t, threads);
@@ -198,9 +199,10 @@ void Simulation::store_accelerations() {
 // domain's is stamped, every thread reads them all and takes the same
 // decision: go on (reading its ghosts), or rebuild the lists (min and max are
 // exact, so the rebuild schedule ignores the thread count). The domains
-// rebuild them themselves (ThreadDomain::begin_build), unless the bed is to
-// be cut anew: then the region ends, and the lists are built on the whole
-// bed. Outboxes and displacements alternate between two copies, so a thread
+// rebuild them themselves (ThreadDomain::begin_build), trading particles
+// first when the slabs are cut anew along the same axis
+// (ThreadDomain::take_slab), unless a new axis is due or they cannot: then
+// the region ends, and the lists are built on the whole bed. Outboxes and displacements alternate between two copies, so a thread
 // may publish step s + 1 while another still reads step s. Synchronisation
 // dominates a step of a thousand particles on two cores, so a step waits
 // once, for the stamps (StampedDisplacement), with no fork or join and no
@@ -229,7 +231,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   const int grains = int(particles_.grain_count);
   grain_radius_max_ = grains ? *std::max_element(particles_.radius.begin(), particles_.radius.begin() + grains) : 0;
   ranked_speeds_.resize(grains);
-  built_reference_.resize(n), built_skins_.resize(n);
+  built_reference_.resize(n), built_skins_.resize(n), cut_keys_.resize(n);
   const Displacement start = moved(used_threads, 0);
   bool hold = neighbors_.holds(start);
   centre_ = start.middle();
@@ -246,11 +248,11 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       pinning.pin(t, threads);
       ThreadDomain& d = domains_[t];
       enter_domain(d, barrier);
-      const int own = d.own();
       bool rebuild_follows = false;
       std::array<double, 3> centre = centre_;  // every thread's the same
       std::int64_t step = first;
       for (;;) {  // from one neighbour build to the next
+        const int own = d.own();  // a cut in the domains changes it
         const auto q = integrator.bind(d.particles);
         const double* const acceleration[3] = {d.acceleration.x.data(), d.acceleration.y.data(),
                                                d.acceleration.z.data()};
@@ -302,21 +304,27 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
           compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
           d.gather(domains_, parity);
         }
-        // The bed is cut anew when the shares change, and every few builds
-        // as it mixes (then along the axis that is best by then); else the
-        // domains build their lists themselves and go on.
+        // The domains build their lists themselves and go on, having cut
+        // the bed anew along the same axis when the shares change and every
+        // few builds as it mixes; every few of those cuts, or where domains
+        // cannot build, the region ends and the bed is cut on the whole bed
+        // (along the axis that is best by then).
         balance_.record(t, std::chrono::duration<double>(busy).count(), own);
         barrier.wait(t, threads);
 #pragma omp master
         {
-          builds_since_axis_ += rebuild_follows;
-          repartition_ = balance_.rebalance(n, threads) || builds_since_axis_ >= builds_per_axis;
-          build_in_domains_ = rebuild_follows && !repartition_ && threads > 1 &&
-                              !(effects_.periodic_sides && partition_.axis() < 2);
+          builds_since_axis_ += rebuild_follows, builds_since_cut_ += rebuild_follows;
+          const bool cut_due = balance_.rebalance(n, threads) || builds_since_cut_ >= builds_per_cut;
+          const bool in_domains =
+              rebuild_follows && threads > 1 && !(effects_.periodic_sides && partition_.axis() < 2);
+          repartition_ = (cut_due && !in_domains) || builds_since_axis_ >= builds_per_axis;
+          build_in_domains_ = in_domains && !repartition_;
+          cut_in_domains_ = build_in_domains_ && cut_due;
+          if (cut_in_domains_) builds_since_cut_ = 0;
         }
         barrier.wait(t, threads);
         if (!build_in_domains_) break;
-        build_in_domains(d, barrier);
+        build_in_domains(d, barrier, cut_in_domains_);
         centre = {};
       }
       // A domain cut anew takes all its state from the shared arrays.
@@ -335,10 +343,21 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
 }
 
 // The stages of ThreadDomain's build, a barrier after each: every domain
-// reads what the others wrote in the stage before.
-void Simulation::build_in_domains(ThreadDomain& domain, TeamBarrier& barrier) {
+// reads what the others wrote in the stage before; first those of its cut,
+// if `cut`.
+void Simulation::build_in_domains(ThreadDomain& domain, TeamBarrier& barrier, bool cut) {
   const int t = omp_get_thread_num(), threads = omp_get_num_threads();
   const int grains = int(particles_.grain_count);
+  if (cut) {
+    domain.offer_keys(domains_, t, partition_.axis(), cut_keys_);
+    barrier.wait(t, threads);
+    domain.take_slab(domains_, t, partition_, cut_keys_, balance_, particles_);
+    barrier.wait(t, threads);
+    domain.hold_slab();
+    // No domain reads the partition again before connect().
+#pragma omp master
+    partition_.reassign(domain.slab_owner());
+  }
   domain.begin_build(neighbors_, partition_.axis(), grains, grain_radius_max_);
   barrier.wait(t, threads);
   domain.measure_speeds(domains_, t, grains, ranked_speeds_);

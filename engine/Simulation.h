@@ -59,7 +59,7 @@ class Simulation {
   template <class E>
   void store_accelerations();
   void enter_domain(ThreadDomain& domain, TeamBarrier& barrier);
-  void build_in_domains(ThreadDomain& domain, TeamBarrier& barrier);
+  void build_in_domains(ThreadDomain& domain, TeamBarrier& barrier, bool cut);
   Displacement moved(int threads, int parity) const;  // every domain's, since the lists were built
   void rebuild_neighbors();
   void set_force_parameters();
@@ -74,7 +74,10 @@ class Simulation {
   DomainPartition partition_;
   bool repartition_ = true;  // the next region cuts the bed anew
   int builds_since_axis_ = 0;  // since the partition's axis was chosen
+  int builds_since_cut_ = 0;   // since the bed was last cut, in the domains or not
   bool build_in_domains_ = false;  // the domains build the next lists themselves
+  bool cut_in_domains_ = false;    // after cutting the bed anew along the same axis
+  std::vector<std::pair<double, int>> cut_keys_;  // ThreadDomain::offer_keys
   // The lists are the domains' (built_reference_ and built_skins_ are
   // theirs, collected): the whole bed's follow at the end of the run.
   bool lists_stale_ = false;
@@ -82,7 +85,10 @@ class Simulation {
   AlignedArray<double> built_skins_;
   std::vector<double> ranked_speeds_;  // the grains' squared speeds, domain after domain
   double grain_radius_max_ = 0;
-  static constexpr int builds_per_axis = 8;
+  // A shaken bed mixes: slabs are cut anew every few builds, in the domains,
+  // and the axis chosen anew, on the whole bed, every few of those.
+  static constexpr int builds_per_cut = 8;
+  static constexpr int builds_per_axis = 64;
   std::int64_t step_ = 0;
   std::array<double, 3> centre_{};  // of the displacements, as SimulationState::neighbor_centre
 };

@@ -127,6 +127,45 @@ void ThreadDomain::ready(const ForceParameters& k, bool rotation) {
   for (auto& box : outbox_) box.resize(exported_.size() * stride_);
 }
 
+void ThreadDomain::offer_keys(const std::vector<ThreadDomain>& team, int thread, int axis,
+                              std::vector<std::pair<double, int>>& keyed) const {
+  int before = 0;
+  for (int u = 0; u < thread; ++u) before += team[u].own();
+  const AlignedArray<double>& x = particles.position.*axes[axis];
+  for (int k = 0; k < own(); ++k) keyed[before + k] = {x[k], members_[k]};
+}
+
+void ThreadDomain::take_slab(const std::vector<ThreadDomain>& team, int thread, const DomainPartition& partition,
+                             std::vector<std::pair<double, int>> keyed, const BlockBalance& balance,
+                             const Particles& p) {
+  DomainPartition::slabs(keyed, balance, int(team.size()), slab_owner_);
+  slab_members_.clear();
+  for (int i = 0; i < int(slab_owner_.size()); ++i)
+    if (slab_owner_[i] == thread) slab_members_.push_back(i);
+  slab_.grain_count = 0;  // as enter()'s
+  slab_.position_derivatives.resize(p.position_derivatives.size());
+  slab_.omega_derivatives.resize(p.omega_derivatives.size());
+  if (slab_.rotating() != p.rotating()) slab_.omega.resize(p.rotating() ? 1 : 0);
+  const auto to = slab_.arrays();
+  for (const auto& named : to) named.second->resize(slab_members_.size());
+  // Domains with members have the bed's arrays, in its order.
+  std::vector<std::vector<std::pair<std::string, const AlignedArray<double>*>>> from(team.size());
+  for (std::size_t u = 0; u < team.size(); ++u)
+    if (team[u].own()) from[u] = std::as_const(team[u].particles).arrays();
+  const std::vector<int>& owner = partition.owner();
+  const std::vector<int>& local = partition.local();
+  for (std::size_t k = 0; k < slab_members_.size(); ++k) {
+    const int i = slab_members_[k];
+    const auto& source = from[owner[i]];
+    for (std::size_t a = 0; a < to.size(); ++a) (*to[a].second)[k] = (*source[a].second)[local[i]];
+  }
+}
+
+void ThreadDomain::hold_slab() {
+  std::swap(particles, slab_);
+  members_.swap(slab_members_);
+}
+
 void ThreadDomain::begin_build(const NeighborList& lists, int axis, int grains, double radius_max) {
   const int m = own();
   const double periodic_side = lists.periodic_side(), skin = lists.base_skin();
@@ -293,6 +332,7 @@ void ThreadDomain::finish_build(const std::vector<ThreadDomain>& team, int threa
 
 void ThreadDomain::connect(const std::vector<ThreadDomain>& team, const DomainPartition& partition) {
   const int threads = partition.threads();
+  epoch_ = partition.epoch();  // a cut in the domains changed it
   ghost_owner_.resize(ghosts_.size()), ghost_slot_.resize(ghosts_.size());
   read_.assign(threads, {0, 0});
   for (std::size_t g = 0; g < ghosts_.size(); ++g) {

@@ -62,6 +62,24 @@ class ThreadDomain {
   //    and contacts taken as enter() takes them. `p` gives radii and masses.
   void finish_build(const std::vector<ThreadDomain>& team, int thread, const Particles& p, const NeighborList& lists,
                     const ForceParameters& k, bool rotation);
+  // A cut anew along the partition's axis without leaving the domains, just
+  // before a build in them, for a team whose shares moved or whose slabs
+  // have mixed: slabs as DomainPartition::cut makes them, from the members'
+  // present positions. Three stages, each begun once every domain has
+  // finished the one before; then the partition takes slab_owner().
+  // 1. The members' coordinates along `axis`, into the team's `keyed`
+  //    (one per particle of the bed), domain after domain.
+  void offer_keys(const std::vector<ThreadDomain>& team, int thread, int axis,
+                  std::vector<std::pair<double, int>>& keyed) const;
+  // 2. The thread of each particle's slab; the state of this thread's, from
+  //    the domains that hold them (by `partition`, still the old cut), set
+  //    aside. `p`, the bed, gives the arrays' shape.
+  void take_slab(const std::vector<ThreadDomain>& team, int thread, const DomainPartition& partition,
+                 std::vector<std::pair<double, int>> keyed, const BlockBalance& balance, const Particles& p);
+  // 3. The slab's particles become the members.
+  void hold_slab();
+  const std::vector<int>& slab_owner() const { return slab_owner_; }
+
   // Thread `thread`'s share of the bed's positions and skins at the
   // domains' last build (ranges as collect()).
   static void collect_build(const std::vector<ThreadDomain>& team, const DomainPartition& partition,
@@ -112,6 +130,9 @@ class ThreadDomain {
   std::vector<int> ghost_owner_, ghost_slot_;
   std::vector<std::pair<int, int>> read_;  // per owner, the doubles of its outbox read here
   std::vector<double> outbox_[2];
+  // A cut in the domains (offer_keys() to hold_slab()):
+  std::vector<int> slab_owner_, slab_members_;  // per particle its slab's thread; this thread's, ascending
+  Particles slab_;                               // their state
   void ready(const ForceParameters& k, bool rotation);  // what enter() and finish_build() share
 
   // A build in the domain (begin_build() to finish_build()):
