@@ -202,11 +202,11 @@ void Simulation::store_accelerations() {
 // rebuild them themselves (ThreadDomain::begin_build), trading particles
 // first when the slabs are cut anew along the same axis
 // (ThreadDomain::take_slab), unless a new axis is due or they cannot: then
-// the region ends, and the lists are built on the whole bed. Outboxes and displacements alternate between two copies, so a thread
-// may publish step s + 1 while another still reads step s. Synchronisation
-// dominates a step of a thousand particles on two cores, so a step waits
-// once, for the stamps (StampedDisplacement), with no fork or join and no
-// system call.
+// the region ends, and the lists are built on the whole bed. Outboxes and
+// displacements alternate between two copies, so a thread may publish step
+// s + 1 while another still reads step s. Synchronisation dominates a step
+// of a thousand particles on two cores, so a step waits once, for the stamps
+// (StampedDisplacement), with no fork or join and no system call.
 template <class Integrator, class E>
 void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   if (steps <= 0) return;

@@ -154,10 +154,15 @@ void ThreadDomain::take_slab(const std::vector<ThreadDomain>& team, int thread, 
     if (team[u].own()) from[u] = std::as_const(team[u].particles).arrays();
   const std::vector<int>& owner = partition.owner();
   const std::vector<int>& local = partition.local();
-  for (std::size_t k = 0; k < slab_members_.size(); ++k) {
-    const int i = slab_members_[k];
-    const auto& source = from[owner[i]];
-    for (std::size_t a = 0; a < to.size(); ++a) (*to[a].second)[k] = (*source[a].second)[local[i]];
+  // Array by array, each written in order.
+  std::vector<const double*> source(team.size());
+  for (std::size_t a = 0; a < to.size(); ++a) {
+    for (std::size_t u = 0; u < team.size(); ++u) source[u] = from[u].empty() ? nullptr : from[u][a].second->data();
+    double* copy = to[a].second->data();
+    for (std::size_t k = 0; k < slab_members_.size(); ++k) {
+      const int i = slab_members_[k];
+      copy[k] = source[owner[i]][local[i]];
+    }
   }
 }
 
