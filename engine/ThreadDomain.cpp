@@ -25,6 +25,16 @@ void take(const AlignedArray<double>& source, AlignedArray<double>& copy, const 
   for (std::size_t k = 0; k < which.size(); ++k) copy[first + k] = source[which[k]];
 }
 
+// A domain's particle set shaped as the bed's `p`, with the same arrays in
+// arrays(). arrays() lists Ω only for a rotating set; resizing would zero a
+// kept Ω.
+void shape_like(Particles& local, const Particles& p) {
+  local.grain_count = 0;  // unused: grains and intruders are told apart by index in p
+  local.position_derivatives.resize(p.position_derivatives.size());
+  local.omega_derivatives.resize(p.omega_derivatives.size());
+  if (local.rotating() != p.rotating()) local.omega.resize(p.rotating() ? 1 : 0);
+}
+
 // Thread `thread`'s range of the bed's `n` particles, for storing into the
 // shared arrays.
 std::pair<int, int> share(int n, int thread, int threads) {
@@ -87,11 +97,7 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
     for (int i : members_) local_of_[i] = 0;
     list = {offsets_.data(), neighbors_.data(), m};
 
-    particles.grain_count = 0;  // unused: grains and intruders are told apart by index in p
-    particles.position_derivatives.resize(p.position_derivatives.size());
-    particles.omega_derivatives.resize(p.omega_derivatives.size());
-    // arrays() lists Ω only for a rotating set; resizing would zero a kept Ω.
-    if (particles.rotating() != p.rotating()) particles.omega.resize(p.rotating() ? 1 : 0);
+    shape_like(particles, p);
     const auto from = p.arrays();
     const auto to = particles.arrays();
     for (std::size_t a = 0; a < from.size(); ++a) {
@@ -142,10 +148,7 @@ void ThreadDomain::take_slab(const std::vector<ThreadDomain>& team, int thread, 
   slab_members_.clear();
   for (int i = 0; i < int(slab_owner_.size()); ++i)
     if (slab_owner_[i] == thread) slab_members_.push_back(i);
-  slab_.grain_count = 0;  // as enter()'s
-  slab_.position_derivatives.resize(p.position_derivatives.size());
-  slab_.omega_derivatives.resize(p.omega_derivatives.size());
-  if (slab_.rotating() != p.rotating()) slab_.omega.resize(p.rotating() ? 1 : 0);
+  shape_like(slab_, p);
   const auto to = slab_.arrays();
   for (const auto& named : to) named.second->resize(slab_members_.size());
   // Domains with members have the bed's arrays, in its order.
