@@ -291,8 +291,9 @@ void add_bench_command(CLI::App& app) {
     for (std::size_t b = 0; b < beds.size(); ++b) {
       std::cout << "  " << beds[b].settled.particles.size() << " particles, settled in " << beds[b].settled.time
                 << " s simulated (" << beds[b].settle_seconds << " s wall)\n";
-      for (const auto& run : run_reports) {
-        if (run["grains"] != beds[b].grains) continue;
+      for (std::size_t c = 0; c < runs.size(); ++c) {
+        if (runs[c].bed != b) continue;
+        const nlohmann::json& run = run_reports[c];
         std::cout << "    threads " << run["threads"] << ": " << run["particle_steps_per_second"].get<double>()
                   << " particle-steps/s  (x" << run["speedup"].get<double>() << "), "
                   << run["cpu_ns_per_particle_step"].get<double>() << " CPU ns per particle-step";
