@@ -207,14 +207,13 @@ void add_bench_command(CLI::App& app) {
   cmd->callback([options] {
     const BenchOptions& o = *options;
     struct Bed {
-      int grains;
       Scene scene;
       SettledBed settled;
       double settle_seconds;
     };
     std::vector<Bed> beds;
     for (int grains : o.grains) {
-      Bed bed{grains, bench_scene(o, grains), {}, 0};
+      Bed bed{bench_scene(o, grains), {}, 0};
       const auto settle_start = std::chrono::steady_clock::now();
       bed.settled = settle(bed.scene);
       bed.settle_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - settle_start).count();
@@ -252,13 +251,13 @@ void add_bench_command(CLI::App& app) {
     };
     nlohmann::json bed_reports = nlohmann::json::array(), run_reports = nlohmann::json::array();
     for (const Bed& bed : beds)
-      bed_reports.push_back({{"grains", bed.grains},
+      bed_reports.push_back({{"grains", bed.scene.bed.grain_count},
                              {"particles", bed.settled.particles.size()},
                              {"settle_seconds", bed.settle_seconds},
                              {"settle_time", bed.settled.time},
                              {"settled", bed.settled.quiet}});
     for (const Run& run : runs) {
-      nlohmann::json report{{"grains", beds[run.bed].grains},
+      nlohmann::json report{{"grains", beds[run.bed].scene.bed.grain_count},
                             {"threads", run.threads},
                             {"seconds", median_of(run.timings, &BenchTiming::seconds)},
                             {"particle_steps_per_second", median_of(run.timings, &BenchTiming::rate)},
