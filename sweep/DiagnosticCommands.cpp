@@ -8,6 +8,7 @@
 #include <ctime>
 #include <cmath>
 #include <iostream>
+#include <latch>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -107,6 +108,7 @@ struct BenchOptions {
   std::vector<int> grains{1000};
   std::int64_t steps = 20000;
   std::vector<int> threads{1};
+  int jobs = 1;
   int repeats = 1;
   double settle_time = 0.3;
   double skin = Scene{}.skin;
@@ -146,6 +148,34 @@ BenchTiming time_bench(const Scene& scene, const Particles& bed, int threads, st
   // CPU time per particle-step: robust to other load on a shared machine.
   return {seconds, particle_steps / seconds, 1e9 * cpu_seconds / particle_steps,
           double(steps) / double(sim.neighbors().builds() - builds_before)};
+}
+
+// `jobs` copies of the bed at once, each job on its own thread with one
+// OpenMP thread, as a sweep runs jobs side by side: their particle-steps in
+// all over the time until the last one ends. No job waits for another, so
+// this is what the cores give together, and the most that as many threads
+// on one job could give.
+BenchTiming time_side_by_side(const Scene& scene, const Particles& bed, int jobs, std::int64_t steps) {
+  std::latch ready(jobs + 1);
+  std::vector<double> steps_per_build(jobs);
+  std::vector<std::thread> workers;
+  for (int j = 0; j < jobs; ++j)
+    workers.emplace_back([&, j] {
+      omp_set_num_threads(1);
+      Simulation sim(scene, bed);
+      const long builds_before = sim.neighbors().builds();
+      ready.arrive_and_wait();
+      sim.advance(steps);
+      steps_per_build[j] = double(steps) / double(sim.neighbors().builds() - builds_before);
+    });
+  ready.arrive_and_wait();
+  const auto start = std::chrono::steady_clock::now();
+  const std::clock_t cpu_start = std::clock();
+  for (auto& worker : workers) worker.join();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double cpu_seconds = double(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+  const double particle_steps = double(jobs) * double(bed.size()) * double(steps);
+  return {seconds, particle_steps / seconds, 1e9 * cpu_seconds / particle_steps, steps_per_build[0]};
 }
 
 double median(std::vector<double> v) {
@@ -191,6 +221,10 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--steps", options->steps, "shaking steps to time")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--threads", options->threads, "OpenMP thread counts to compare, e.g. 1,2")
       ->delimiter(',')->check(CLI::PositiveNumber);
+  cmd->add_option("--jobs", options->jobs,
+                  "also time this many one-thread copies of each bed at once, as a sweep runs jobs side by side: "
+                  "what the cores give with no job waiting for another, the ceiling of as many threads on one job")
+      ->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--repeats", options->repeats,
                  "rounds over the beds and thread counts, alternating their order; medians are printed")
       ->check(CLI::PositiveNumber)->capture_default_str();
@@ -224,20 +258,24 @@ void add_bench_command(CLI::App& app) {
     // each round's speedup and cost ratio are taken within the round.
     struct Run {
       std::size_t bed;
-      int threads;
+      int threads, jobs;
       std::vector<BenchTiming> timings;
       std::vector<double> speedups, cost_ratios;
     };
     std::vector<Run> runs;
-    for (std::size_t b = 0; b < beds.size(); ++b)
-      for (int threads : o.threads) runs.push_back({b, threads, {}, {}, {}});
-    const std::size_t counts = o.threads.size();
+    for (std::size_t b = 0; b < beds.size(); ++b) {
+      for (int threads : o.threads) runs.push_back({b, threads, 1, {}, {}, {}});
+      if (o.jobs > 1) runs.push_back({b, 1, o.jobs, {}, {}, {}});
+    }
+    const std::size_t counts = runs.size() / beds.size();
     for (int round = 0; round < o.repeats; ++round) {
       for (std::size_t c = 0; c < runs.size(); ++c) {
         Run& run = runs[round % 2 ? runs.size() - 1 - c : c];
-        run.timings.push_back(time_bench(beds[run.bed].scene, beds[run.bed].settled.particles, run.threads, o.steps));
+        const Bed& bed = beds[run.bed];
+        run.timings.push_back(run.jobs > 1 ? time_side_by_side(bed.scene, bed.settled.particles, run.jobs, o.steps)
+                                           : time_bench(bed.scene, bed.settled.particles, run.threads, o.steps));
       }
-      // Against the bed's first thread count, and the first bed's at this thread count.
+      // Against the bed's first run, and the first bed's same run.
       for (std::size_t c = 0; c < runs.size(); ++c) {
         const double rate = runs[c].timings.back().rate;
         runs[c].speedups.push_back(rate / runs[c - c % counts].timings.back().rate);
@@ -259,6 +297,7 @@ void add_bench_command(CLI::App& app) {
     for (const Run& run : runs) {
       nlohmann::json report{{"grains", beds[run.bed].scene.bed.grain_count},
                             {"threads", run.threads},
+                            {"jobs", run.jobs},
                             {"seconds", median_of(run.timings, &BenchTiming::seconds)},
                             {"particle_steps_per_second", median_of(run.timings, &BenchTiming::rate)},
                             {"cpu_ns_per_particle_step", median_of(run.timings, &BenchTiming::cpu_ns)},
@@ -293,8 +332,11 @@ void add_bench_command(CLI::App& app) {
       for (std::size_t c = 0; c < runs.size(); ++c) {
         if (runs[c].bed != b) continue;
         const nlohmann::json& run = run_reports[c];
-        std::cout << "    threads " << run["threads"] << ": " << run["particle_steps_per_second"].get<double>()
-                  << " particle-steps/s  (x" << run["speedup"].get<double>() << "), "
+        const bool side_by_side = runs[c].jobs > 1;
+        if (side_by_side) std::cout << "    " << runs[c].jobs << " jobs at once, 1 thread each: ";
+        else std::cout << "    threads " << run["threads"] << ": ";
+        std::cout << run["particle_steps_per_second"].get<double>() << " particle-steps/s"
+                  << (side_by_side ? " in all" : "") << "  (x" << run["speedup"].get<double>() << "), "
                   << run["cpu_ns_per_particle_step"].get<double>() << " CPU ns per particle-step";
         if (b > 0) std::cout << ", x" << run["cost_ratio"].get<double>() << " the first bed's cost per particle-step";
         std::cout << "\n";

@@ -70,8 +70,33 @@ TEST(BenchTest, BedsCompareTheirCostPerParticleStepWithinEachRound) {
     }
     EXPECT_EQ(runs[c]["cost_ratio"].get<double>(), median(ratios));
     EXPECT_EQ(runs[c]["speedup"].get<double>(), median(speedups));
-    if (c < 2) EXPECT_EQ(runs[c]["cost_ratio"].get<double>(), 1.0);
+    if (c < 2) {
+      EXPECT_EQ(runs[c]["cost_ratio"].get<double>(), 1.0);
+    }
   }
+}
+
+// `--jobs 2`: two one-thread copies of the bed at once, as a sweep runs two
+// jobs side by side; their particle-steps in all, against one job alone.
+TEST(BenchTest, JobsAtOnceReportTheirParticleStepsInAll) {
+  const auto out = run(std::string(SEGSWEEP_BINARY) +
+                       " bench --grains 100 --steps 300 --settle-time 0.02 --threads 1,2 --jobs 2 --json");
+  ASSERT_EQ(out.status, 0) << out.text;
+  const auto report = nlohmann::json::parse(out.text);
+  const auto& runs = report["runs"];
+  ASSERT_EQ(runs.size(), 3u);  // the thread counts, then the jobs at once
+  EXPECT_EQ(runs[0]["jobs"], 1);
+  EXPECT_EQ(runs[1]["jobs"], 1);
+  EXPECT_EQ(runs[2]["jobs"], 2);
+  EXPECT_EQ(runs[2]["threads"], 1);
+  const double particle_steps = 101.0 * 300;
+  EXPECT_DOUBLE_EQ(runs[0]["particle_steps_per_second"].get<double>(), particle_steps / runs[0]["seconds"].get<double>());
+  EXPECT_DOUBLE_EQ(runs[2]["particle_steps_per_second"].get<double>(),
+                   2 * particle_steps / runs[2]["seconds"].get<double>());
+  EXPECT_DOUBLE_EQ(runs[2]["speedup"].get<double>(), runs[2]["particle_steps_per_second"].get<double>() /
+                                                         runs[0]["particle_steps_per_second"].get<double>());
+  // Every copy shakes the same bed the same way.
+  EXPECT_EQ(runs[2]["steps_per_neighbor_build"], runs[0]["steps_per_neighbor_build"]);
 }
 
 TEST(BenchTest, RefusesZeroRepeats) {
