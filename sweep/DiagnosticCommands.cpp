@@ -134,34 +134,18 @@ struct BenchTiming {
   double seconds, rate, cpu_ns, steps_per_build;
 };
 
-// One timed run of `steps` on `threads` threads from the settled bed.
-BenchTiming time_bench(const Scene& scene, const Particles& bed, int threads, std::int64_t steps) {
-  omp_set_num_threads(threads);
-  Simulation sim(scene, bed);
-  const long builds_before = sim.neighbors().builds();
-  const auto start = std::chrono::steady_clock::now();
-  const std::clock_t cpu_start = std::clock();
-  sim.advance(steps);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const double cpu_seconds = double(std::clock() - cpu_start) / CLOCKS_PER_SEC;
-  const double particle_steps = double(sim.particles().size()) * double(steps);
-  // CPU time per particle-step: robust to other load on a shared machine.
-  return {seconds, particle_steps / seconds, 1e9 * cpu_seconds / particle_steps,
-          double(steps) / double(sim.neighbors().builds() - builds_before)};
-}
-
-// `jobs` copies of the bed at once, each job on its own thread with one
-// OpenMP thread, as a sweep runs jobs side by side: their particle-steps in
-// all over the time until the last one ends. No job waits for another, so
-// this is what the cores give together, and the most that as many threads
-// on one job could give.
-BenchTiming time_side_by_side(const Scene& scene, const Particles& bed, int jobs, std::int64_t steps) {
+// `jobs` copies of the bed shaken at once, each on its own thread with
+// `threads` OpenMP threads, as a sweep runs its jobs: their particle-steps in
+// all over the time until the last one ends. Side by side, no job waits for
+// another, so one-thread jobs give what the cores give together, the most
+// that as many threads on one job could give.
+BenchTiming time_bench(const Scene& scene, const Particles& bed, int jobs, int threads, std::int64_t steps) {
   std::latch ready(jobs + 1);
   std::vector<double> steps_per_build(jobs);
   std::vector<std::thread> workers;
   for (int j = 0; j < jobs; ++j)
     workers.emplace_back([&, j] {
-      omp_set_num_threads(1);
+      omp_set_num_threads(threads);
       Simulation sim(scene, bed);
       const long builds_before = sim.neighbors().builds();
       ready.arrive_and_wait();
@@ -175,6 +159,7 @@ BenchTiming time_side_by_side(const Scene& scene, const Particles& bed, int jobs
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double cpu_seconds = double(std::clock() - cpu_start) / CLOCKS_PER_SEC;
   const double particle_steps = double(jobs) * double(bed.size()) * double(steps);
+  // CPU time per particle-step: robust to other load on a shared machine.
   return {seconds, particle_steps / seconds, 1e9 * cpu_seconds / particle_steps, steps_per_build[0]};
 }
 
@@ -272,8 +257,7 @@ void add_bench_command(CLI::App& app) {
       for (std::size_t c = 0; c < runs.size(); ++c) {
         Run& run = runs[round % 2 ? runs.size() - 1 - c : c];
         const Bed& bed = beds[run.bed];
-        run.timings.push_back(run.jobs > 1 ? time_side_by_side(bed.scene, bed.settled.particles, run.jobs, o.steps)
-                                           : time_bench(bed.scene, bed.settled.particles, run.threads, o.steps));
+        run.timings.push_back(time_bench(bed.scene, bed.settled.particles, run.jobs, run.threads, o.steps));
       }
       // Against the bed's first run, and the first bed's same run.
       for (std::size_t c = 0; c < runs.size(); ++c) {
