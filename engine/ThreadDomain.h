@@ -73,7 +73,8 @@ class ThreadDomain {
                   std::vector<std::pair<double, int>>& keyed) const;
   // 2. The thread of each particle's slab; the state of this thread's, from
   //    the domains that hold them (by `partition`, still the old cut), set
-  //    aside. `p`, the bed, gives the arrays' shape.
+  //    aside. `p`, the bed, gives the arrays' shape; `keyed` is each
+  //    thread's own copy, which the selection reorders.
   void take_slab(const std::vector<ThreadDomain>& team, int thread, const DomainPartition& partition,
                  std::vector<std::pair<double, int>> keyed, const BlockBalance& balance, const Particles& p);
   // 3. The slab's particles become the members.

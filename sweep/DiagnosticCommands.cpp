@@ -141,7 +141,7 @@ struct BenchTiming {
 // that as many threads on one job could give.
 BenchTiming time_bench(const Scene& scene, const Particles& bed, int jobs, int threads, std::int64_t steps) {
   std::latch ready(jobs + 1);
-  std::vector<double> steps_per_build(jobs);
+  double steps_per_build = 0;  // the same for every copy
   std::vector<std::thread> workers;
   for (int j = 0; j < jobs; ++j)
     workers.emplace_back([&, j] {
@@ -150,7 +150,7 @@ BenchTiming time_bench(const Scene& scene, const Particles& bed, int jobs, int t
       const long builds_before = sim.neighbors().builds();
       ready.arrive_and_wait();
       sim.advance(steps);
-      steps_per_build[j] = double(steps) / double(sim.neighbors().builds() - builds_before);
+      if (j == 0) steps_per_build = double(steps) / double(sim.neighbors().builds() - builds_before);
     });
   ready.arrive_and_wait();
   const auto start = std::chrono::steady_clock::now();
@@ -160,7 +160,7 @@ BenchTiming time_bench(const Scene& scene, const Particles& bed, int jobs, int t
   const double cpu_seconds = double(std::clock() - cpu_start) / CLOCKS_PER_SEC;
   const double particle_steps = double(jobs) * double(bed.size()) * double(steps);
   // CPU time per particle-step: robust to other load on a shared machine.
-  return {seconds, particle_steps / seconds, 1e9 * cpu_seconds / particle_steps, steps_per_build[0]};
+  return {seconds, particle_steps / seconds, 1e9 * cpu_seconds / particle_steps, steps_per_build};
 }
 
 double median(std::vector<double> v) {
@@ -211,7 +211,8 @@ void add_bench_command(CLI::App& app) {
                   "what the cores give with no job waiting for another, the ceiling of as many threads on one job")
       ->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--repeats", options->repeats,
-                 "rounds over the beds and thread counts, alternating their order; medians are printed")
+                 "rounds over the runs (each bed at each thread count, and the jobs at once), alternating their order; "
+                  "medians are printed")
       ->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--settle-time", options->settle_time, "upper bound on settling before timing [s]")
       ->check(CLI::PositiveNumber)->capture_default_str();

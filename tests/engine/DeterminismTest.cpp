@@ -74,9 +74,9 @@ const Particles& landed_bed(const Case& c) {
 // layer as the bed settled, so particles next to a slab's faces sum their
 // contacts by list entry. The slabs are cut anew, in the domains, every
 // eighth build and as the threads' measured speeds change (BlockBalance), so
-// the bits are also shown not to depend on the cut. Between cuts the domains build their lists
-// themselves: the skins and reference positions they end with are those of
-// one thread's builds on the whole bed.
+// the bits are also shown not to depend on the cut. Between cuts the
+// domains build their lists themselves: the skins and reference positions
+// they end with are those of one thread's builds on the whole bed.
 TEST_P(Determinism, SameBitsForOneTwoAndThreeThreads) {
   const Scene scene = shaken_scene(GetParam());
   const Particles& bed = landed_bed(GetParam());
