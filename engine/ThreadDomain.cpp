@@ -181,14 +181,16 @@ void ThreadDomain::begin_build(const NeighborList& lists, int axis, int grains, 
   if (periodic_side > 0)
     for (auto axis : {&Vec3Array::x, &Vec3Array::y})
       for (int i = 0; i < m; ++i) (particles.position.*axis)[i] = wrapped((particles.position.*axis)[i], periodic_side);
-  axis_ = axis, radius_max_ = radius_max, margin_ = skin;
+  axis_ = axis, radius_max_ = radius_max, margin_ = skin, side_ = periodic_side;
   const AlignedArray<double>& x = particles.position.*axes[axis];
-  low_ = Displacement::inf, high_ = -Displacement::inf, reach_bound_ = 0;
   own_grains_ = int(std::lower_bound(members_.begin(), members_.end(), grains) - members_.begin());
-  for (int i = 0; i < m; ++i) {
-    low_ = std::min(low_, x[i]), high_ = std::max(high_, x[i]);
-    reach_bound_ = std::max(reach_bound_, i < own_grains_ ? reach_cap : particles.radius[i] + 0.5 * skin);
-  }
+  low_ = Displacement::inf, high_ = -Displacement::inf;
+  for (int i = 0; i < own_grains_; ++i) low_ = std::min(low_, x[i]), high_ = std::max(high_, x[i]);
+  reach_bound_ = reach_cap;
+  intruders_.clear();
+  for (int i = own_grains_; i < m; ++i)
+    intruders_.push_back({particles.position.x[i], particles.position.y[i], particles.position.z[i],
+                          particles.radius[i] + 0.5 * skin});
   velocity_sum_ = {};
   NeighborList::add_velocities(particles.velocity, 0, own_grains_, velocity_sum_);
 }
@@ -207,16 +209,24 @@ void ThreadDomain::measure_speeds(const std::vector<ThreadDomain>& team, int thr
   std::copy(speed2_.begin(), speed2_.end(), ranked.begin() + before);
 }
 
-namespace {
-
-// Whether a particle at `x` along the domains' axis, reaching `reach`, may
-// be listed with a member of `domain`, whose extent along it is [low, high].
-bool may_reach(double x, double reach, double low, double high, double bound, double margin) {
-  const double far = reach + bound + margin;
-  return x > low - far && x < high + far;
+// Bounding every member's reach by an intruder's would widen the halo by the
+// intruder's radius along the whole cut (the halo then held 1.7 times the
+// rows on the paper's bed), and its rows would mostly be listed only with
+// one another: the grains are bounded along the axis, each intruder in a box.
+bool ThreadDomain::may_reach(const double* position, double reach) const {
+  const double x = position[axis_], far = reach + reach_bound_ + margin_;
+  if (x > low_ - far && x < high_ + far) return true;
+  for (const auto& intruder : intruders_) {
+    bool near = true;
+    for (int a = 0; a < 3; ++a) {
+      const double separation = position[a] - intruder[a];
+      const double apart = side_ > 0 && a < 2 ? minimum_image(separation, side_) : separation;
+      near = near && std::abs(apart) < reach + intruder[3] + margin_;
+    }
+    if (near) return true;
+  }
+  return false;
 }
-
-}  // namespace
 
 void ThreadDomain::choose_skins(std::vector<double> ranked, const NeighborList& lists,
                                 const std::vector<ThreadDomain>& team, int thread) {
@@ -229,13 +239,12 @@ void ThreadDomain::choose_skins(std::vector<double> ranked, const NeighborList& 
   const bool spin = particles.rotating();
   row_ = spin ? 11 : 8;
   export_.clear();
-  const AlignedArray<double>& x = particles.position.*axes[axis_];
   for (int i = 0; i < m; ++i) {
     const double reach = particles.radius[i] + 0.5 * skins_[i];
+    const double position[] = {particles.position.x[i], particles.position.y[i], particles.position.z[i]};
     bool wanted = false;
     for (std::size_t u = 0; u < team.size(); ++u)
-      wanted = wanted || (int(u) != thread && team[u].own() > 0 &&
-                          may_reach(x[i], reach, team[u].low_, team[u].high_, team[u].reach_bound_, margin_));
+      wanted = wanted || (int(u) != thread && team[u].may_reach(position, reach));
     if (!wanted) continue;
     const Particles& q = particles;
     // In the order of Row.
@@ -258,7 +267,7 @@ void ThreadDomain::finish_build(const std::vector<ThreadDomain>& team, int threa
     for (std::size_t r = 0; r < rows.size(); r += team[u].row_) {
       const double* row = rows.data() + r;
       const double reach = p.radius[std::size_t(row[row_index])] + 0.5 * row[row_skin];
-      if (may_reach(row[row_position + axis_], reach, low_, high_, reach_bound_, margin_)) halo_.push_back(row);
+      if (may_reach(row + row_position, reach)) halo_.push_back(row);
     }
   }
   std::sort(halo_.begin(), halo_.end(),

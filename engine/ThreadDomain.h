@@ -17,6 +17,7 @@
 // computes exactly what it would on the shared arrays, in the same order, the
 // same bits for any number of threads.
 
+#include <array>
 #include <utility>
 #include <vector>
 
@@ -139,9 +140,14 @@ class ThreadDomain {
   // A build in the domain (begin_build() to finish_build()):
   int axis_ = 0;
   double radius_max_ = 0;       // the largest grain's
-  double low_ = 0, high_ = 0;   // the members' extent along the axis
-  double reach_bound_ = 0;      // of their R + s/2
-  double margin_ = 0;           // the base skin: far beyond any rounding of the extent test
+  double low_ = 0, high_ = 0;   // the member grains' extent along the axis
+  double reach_bound_ = 0;      // of a member grain's R + s/2
+  std::vector<std::array<double, 4>> intruders_;  // the member intruders' positions and R + s/2
+  double margin_ = 0;           // the base skin: far beyond any rounding of the reach tests
+  double side_ = 0;             // periodic in x and y, if > 0
+  // Whether a particle at `position`, reaching `reach`, may be listed with a
+  // member: near the member grains' extent along the axis, or an intruder's box.
+  bool may_reach(const double* position, double reach) const;
   int own_grains_ = 0;          // members that are grains: the first ones
   NeighborList::VelocitySum velocity_sum_{};
   std::vector<double> speed2_;  // of the member grains

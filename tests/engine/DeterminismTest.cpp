@@ -124,6 +124,45 @@ TEST(FewGrains, SameBitsWhenThreadsOutnumberGrains) {
   omp_set_num_threads(2);
 }
 
+// A 5 mm intruder straddles the cut between two domains, hit on each side of
+// it, along each axis, by a grain 5.75 mm from its centre: far beyond a
+// grain's reach of the cut, so the halo must reach as far as the intruder.
+// Two grains flying apart make the lists rebuild every few dozen steps, in
+// the domains.
+TEST(LargeIntruder, SameBitsWhenItStraddlesTheCut) {
+  Scene scene;
+  scene.container.kind = ContainerKind::open;
+  scene.switches.gravity = false;
+  scene.switches.vibration = false;
+  const double radius = 7.5e-4, intruder = 5e-3, start = intruder + radius + 1e-4;
+  Particles p;
+  for (int axis = 0; axis < 3; ++axis)
+    for (const double side : {-1.0, 1.0}) {
+      double at[3] = {0, 0, 0.1};
+      at[axis] += side * start;
+      p.add(radius, 2000, at[0], at[1], at[2]);
+      // Towards the intruder, faster from below: it is pushed up every axis.
+      AlignedArray<double>& velocity = axis == 0 ? p.velocity.x : axis == 1 ? p.velocity.y : p.velocity.z;
+      velocity.back() = side > 0 ? -0.1 : 0.2;
+    }
+  for (const double side : {-1.0, 1.0}) {
+    p.add(radius, 2000, 0.02, 0.02, 0.1 + side * 0.02);
+    p.velocity.z.back() = side;
+  }
+  p.grain_count = p.size();
+  p.add(intruder, 2000, 0, 0, 0.1);
+  omp_set_num_threads(1);
+  Simulation one(scene, p);
+  one.advance(600);  // 3 ms: every grain meets the intruder and leaves it
+  EXPECT_GT(one.neighbors().builds(), 10);
+  for (const auto* v : {&one.particles().velocity.x, &one.particles().velocity.y, &one.particles().velocity.z})
+    EXPECT_GT(v->back(), 0);
+  omp_set_num_threads(2);
+  Simulation two(scene, p);
+  two.advance(600);
+  EXPECT_EQ(first_difference(one.particles(), two.particles()), "");
+}
+
 // Run on one thread: the bits do not depend on the thread count (above), and a
 // second thread's barriers are expensive on a shared machine.
 TEST_P(Determinism, ResumedRunEndsBitwiseEqual) {
