@@ -177,7 +177,6 @@ void ThreadDomain::hold_slab() {
 void ThreadDomain::begin_build(const NeighborList& lists, int axis, int grains, double radius_max) {
   const int m = own();
   const double periodic_side = lists.periodic_side(), skin = lists.base_skin();
-  const double reach_cap = radius_max + 0.5 * skin;
   if (periodic_side > 0)
     for (auto axis : {&Vec3Array::x, &Vec3Array::y})
       for (int i = 0; i < m; ++i) (particles.position.*axis)[i] = wrapped((particles.position.*axis)[i], periodic_side);
@@ -186,7 +185,7 @@ void ThreadDomain::begin_build(const NeighborList& lists, int axis, int grains, 
   own_grains_ = int(std::lower_bound(members_.begin(), members_.end(), grains) - members_.begin());
   low_ = Displacement::inf, high_ = -Displacement::inf;
   for (int i = 0; i < own_grains_; ++i) low_ = std::min(low_, x[i]), high_ = std::max(high_, x[i]);
-  reach_bound_ = reach_cap;
+  reach_bound_ = radius_max + 0.5 * skin;
   intruders_.clear();
   for (int i = own_grains_; i < m; ++i)
     intruders_.push_back({particles.position.x[i], particles.position.y[i], particles.position.z[i],

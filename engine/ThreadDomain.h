@@ -48,8 +48,8 @@ class ThreadDomain {
   // are those NeighborList gives the whole bed: the mean velocity is summed
   // exactly and the fastest tenth found by selection, so the rebuild
   // schedule ignores the thread count.
-  // 1. Wraps the members into a periodic box's sides; their extent along
-  //    `axis`, and their grains' velocity sum. `radius_max`, the largest
+  // 1. Wraps the members into a periodic box's sides; their grains' extent
+  //    along `axis` and velocity sum, and their intruders' positions. `radius_max`, the largest
   //    grain's, bounds a grain's R + s/2 (NeighborList::skins_for).
   void begin_build(const NeighborList& lists, int axis, int grains, double radius_max);
   // 2. Their grains' squared speeds relative to the team's mean velocity,

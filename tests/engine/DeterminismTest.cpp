@@ -125,7 +125,7 @@ TEST(FewGrains, SameBitsWhenThreadsOutnumberGrains) {
 }
 
 // A 5 mm intruder straddles the cut between two domains, hit on each side of
-// it, along each axis, by a grain 5.75 mm from its centre: far beyond a
+// it, along each axis, by a grain 5.85 mm from its centre: far beyond a
 // grain's reach of the cut, so the halo must reach as far as the intruder.
 // Two grains flying apart make the lists rebuild every few dozen steps, in
 // the domains.
