@@ -180,12 +180,11 @@ void ThreadDomain::begin_build(const NeighborList& lists, int axis, int grains, 
   if (periodic_side > 0)
     for (auto axis : {&Vec3Array::x, &Vec3Array::y})
       for (int i = 0; i < m; ++i) (particles.position.*axis)[i] = wrapped((particles.position.*axis)[i], periodic_side);
-  axis_ = axis, radius_max_ = radius_max, margin_ = skin, side_ = periodic_side;
+  axis_ = axis, radius_max_ = radius_max, skin_ = skin, side_ = periodic_side;
   const AlignedArray<double>& x = particles.position.*axes[axis];
   own_grains_ = int(std::lower_bound(members_.begin(), members_.end(), grains) - members_.begin());
   low_ = Displacement::inf, high_ = -Displacement::inf;
   for (int i = 0; i < own_grains_; ++i) low_ = std::min(low_, x[i]), high_ = std::max(high_, x[i]);
-  reach_bound_ = radius_max + 0.5 * skin;
   intruders_.clear();
   for (int i = own_grains_; i < m; ++i)
     intruders_.push_back({particles.position.x[i], particles.position.y[i], particles.position.z[i],
@@ -213,14 +212,16 @@ void ThreadDomain::measure_speeds(const std::vector<ThreadDomain>& team, int thr
 // rows on the paper's bed), and its rows would mostly be listed only with
 // one another: the grains are bounded along the axis, each intruder in a box.
 bool ThreadDomain::may_reach(const double* position, double reach) const {
-  const double x = position[axis_], far = reach + reach_bound_ + margin_;
+  // A member grain reaches R_max + s/2 at most (NeighborList::skin_of); the
+  // base skin more is far beyond any rounding of either test.
+  const double x = position[axis_], far = reach + (radius_max_ + 0.5 * skin_) + skin_;
   if (x > low_ - far && x < high_ + far) return true;
   for (const auto& intruder : intruders_) {
     bool near = true;
     for (int a = 0; a < 3; ++a) {
       const double separation = position[a] - intruder[a];
       const double apart = side_ > 0 && a < 2 ? minimum_image(separation, side_) : separation;
-      near = near && std::abs(apart) < reach + intruder[3] + margin_;
+      near = near && std::abs(apart) < reach + intruder[3] + skin_;
     }
     if (near) return true;
   }

@@ -49,8 +49,9 @@ class ThreadDomain {
   // exactly and the fastest tenth found by selection, so the rebuild
   // schedule ignores the thread count.
   // 1. Wraps the members into a periodic box's sides; their grains' extent
-  //    along `axis` and velocity sum, and their intruders' positions. `radius_max`, the largest
-  //    grain's, bounds a grain's R + s/2 (NeighborList::skins_for).
+  //    along `axis` and velocity sum, and their intruders' positions.
+  //    `radius_max`, the largest grain's, bounds a grain's R + s/2
+  //    (NeighborList::skins_for).
   void begin_build(const NeighborList& lists, int axis, int grains, double radius_max);
   // 2. Their grains' squared speeds relative to the team's mean velocity,
   //    also into the team's `ranked`, domain after domain.
@@ -141,9 +142,8 @@ class ThreadDomain {
   int axis_ = 0;
   double radius_max_ = 0;       // the largest grain's
   double low_ = 0, high_ = 0;   // the member grains' extent along the axis
-  double reach_bound_ = 0;      // of a member grain's R + s/2
   std::vector<std::array<double, 4>> intruders_;  // the member intruders' positions and R + s/2
-  double margin_ = 0;           // the base skin: far beyond any rounding of the reach tests
+  double skin_ = 0;             // the base skin
   double side_ = 0;             // periodic in x and y, if > 0
   // Whether a particle at `position`, reaching `reach`, may be listed with a
   // member: near the member grains' extent along the axis, or an intruder's box.
