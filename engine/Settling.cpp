@@ -108,7 +108,8 @@ void place_grains(const Scene& scene, const CrossSection& section, double floor_
 }
 
 // Neighbours in space become neighbours in memory: the force loop then reads
-// its partners from nearby cache lines, whatever the bed's size.
+// its partners from nearby cache lines, whatever the bed's size. Grains are
+// put in order of layer, row and x; every array of the state moves with them.
 void sort_by_layer(Particles& p, double cell) {
   const std::size_t n = p.grain_count;
   std::vector<std::size_t> order(n);
@@ -118,18 +119,12 @@ void sort_by_layer(Particles& p, double cell) {
                       p.position.x[i]);
   };
   std::sort(order.begin(), order.end(), [&](std::size_t l, std::size_t r) { return key(l) < key(r); });
-  Particles sorted;
-  for (std::size_t i : order) {
-    sorted.radius.push_back(p.radius[i]);
-    sorted.inv_mass.push_back(p.inv_mass[i]);
-    sorted.inv_inertia.push_back(p.inv_inertia[i]);
-    sorted.position.x.push_back(p.position.x[i]);
-    sorted.position.y.push_back(p.position.y[i]);
-    sorted.position.z.push_back(p.position.z[i]);
+  AlignedArray<double> moved(n);
+  for (const auto& named : p.arrays()) {
+    AlignedArray<double>& a = *named.second;
+    for (std::size_t k = 0; k < n; ++k) moved[k] = a[order[k]];
+    std::copy(moved.begin(), moved.end(), a.begin());
   }
-  sorted.velocity.resize(n);
-  p = std::move(sorted);
-  p.grain_count = n;
 }
 
 }  // namespace
@@ -182,6 +177,8 @@ SettledBed settle(const Scene& scene) {
   }
   result.time = sim.time();
   result.particles = sim.particles();
+  // Settling moves grains out of the layers they were poured in.
+  sort_by_layer(result.particles, 2 * scene.bed.radius_max);
   return result;
 }
 

@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <tuple>
 
+#include "Observables.h"
 #include "Settling.h"
 #include "TestSupport.h"
 
@@ -97,6 +99,23 @@ TEST(Settling, BedIsSound) {
               "intruder centre at z = R_big %+.2e m, %.2e m off the axis\n",
               s.time, int(s.quiet), s.kinetic_energy_per_grain, worst_pair, worst_wall, p.position.z[big] - r_big,
               std::hypot(p.position.x[big], p.position.y[big]));
+}
+
+// 10c. The settled grains are stored layer by layer (2 R_max thick), then row
+// by row, then along x, so that grains in contact lie near each other in
+// memory; every array of the state moved with them, so the kinetic energy,
+// summed in the new order, is the one that stopped the settling (to the
+// rounding of a sum of 200 positive terms, far below 1e-12 of it).
+TEST(Settling, GrainsLieLayerByLayer) {
+  const SettledBed& s = settled();
+  const Particles& p = s.particles;
+  const double cell = 2 * small_bed().bed.radius_max;
+  auto key = [&](std::size_t i) {
+    return std::tuple(std::floor(p.position.z[i] / cell), std::floor(p.position.y[i] / cell), p.position.x[i]);
+  };
+  for (std::size_t i = 1; i < p.grain_count; ++i) ASSERT_LE(key(i - 1), key(i)) << "grains " << i - 1 << ", " << i;
+  EXPECT_NEAR(kinetic_energy(p) / double(p.grain_count), s.kinetic_energy_per_grain,
+              1e-12 * s.kinetic_energy_per_grain);
 }
 
 }  // namespace
