@@ -147,8 +147,21 @@ void NeighborList::build(const Particles& p, const Vec3Array& r, AlignedArray<do
   ++builds_;
 }
 
-void NeighborList::adopt(const Particles& p, const Vec3Array& r, AlignedArray<double> skins) {
-  make_lists(p, r, std::move(skins));
+void NeighborList::adopt(const Vec3Array& r, AlignedArray<double> skins, std::vector<int> neighbor_offsets,
+                         std::vector<int> neighbors) {
+  const int n = int(neighbor_offsets.size()) - 1;
+  reference_ = r;
+  skins_ = std::move(skins);
+  weights_.resize(n);
+  for (int i = 0; i < n; ++i) weights_[i] = (skin_ / skins_[i]) * (skin_ / skins_[i]);
+  neighbor_offsets_ = std::move(neighbor_offsets), neighbors_ = std::move(neighbors);
+  offsets_.assign(n + 1, 0);
+  partners_.clear();
+  for (int i = 0; i < n; ++i) {
+    for (int e = neighbor_offsets_[i]; e < neighbor_offsets_[i + 1]; ++e)
+      if (neighbors_[e] > i) partners_.push_back(neighbors_[e]);
+    offsets_[i + 1] = int(partners_.size());
+  }
 }
 
 void NeighborList::make_lists(const Particles& p, const Vec3Array& r, AlignedArray<double> skins) {

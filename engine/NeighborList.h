@@ -62,9 +62,12 @@ class NeighborList {
   // each with its own skin: a pair is listed within R_i + R_j + (s_i + s_j)/2.
   void build(const Particles& particles, const Vec3Array& at, AlignedArray<double> skins);
   // The lists threads built in their domains at `at` with `skins`, for the
-  // whole bed (the same lists as build() at `at`): counted already, by
+  // whole bed (the same lists as build() at `at`), each particle's
+  // neighbours in ascending index as neighbors() holds them; the half lists
+  // then list each pair under its lower index. Counted already, by
   // note_build() as the domains built them.
-  void adopt(const Particles& particles, const Vec3Array& at, AlignedArray<double> skins);
+  void adopt(const Vec3Array& at, AlignedArray<double> skins, std::vector<int> neighbor_offsets,
+             std::vector<int> neighbors);
   void note_build() { ++builds_; }
   // Skins for a build at the particles' present state. A build is due when
   // the fastest particles have crossed half their skin, and in a shaken bed
@@ -108,6 +111,9 @@ class NeighborList {
   }
 
   std::size_t pair_count() const { return partners_.size(); }
+  // Half lists: each pair once, under the particle a build found it from
+  // (adopt(): its lower index); visit pairs in an order that matters
+  // through neighbors() instead.
   const std::vector<int>& offsets() const { return offsets_; }
   const std::vector<int>& partners() const { return partners_; }
   const std::vector<int>& neighbor_offsets() const { return neighbor_offsets_; }

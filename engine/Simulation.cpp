@@ -337,7 +337,9 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
     step_ = reached;
   }
   if (lists_stale_) {
-    neighbors_.adopt(particles_, built_reference_, std::move(built_skins_));
+    std::vector<int> offsets, neighbors;
+    ThreadDomain::collect_lists(domains_, partition_, offsets, neighbors);
+    neighbors_.adopt(built_reference_, std::move(built_skins_), std::move(offsets), std::move(neighbors));
     lists_stale_ = false;
   }
 }

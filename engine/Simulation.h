@@ -79,7 +79,8 @@ class Simulation {
   bool cut_in_domains_ = false;    // after cutting the bed anew along the same axis
   std::vector<std::pair<double, int>> cut_keys_;  // ThreadDomain::offer_keys
   // The lists are the domains' (built_reference_ and built_skins_ are
-  // theirs, collected): the whole bed's follow at the end of the run.
+  // theirs, collected): the whole bed's are assembled from the domains' at
+  // the end of the run (ThreadDomain::collect_lists), not built again.
   bool lists_stale_ = false;
   Vec3Array built_reference_;
   AlignedArray<double> built_skins_;

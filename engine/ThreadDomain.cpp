@@ -435,6 +435,29 @@ void ThreadDomain::collect_build(const std::vector<ThreadDomain>& team, const Do
   }
 }
 
+void ThreadDomain::collect_lists(const std::vector<ThreadDomain>& team, const DomainPartition& partition,
+                                 std::vector<int>& offsets, std::vector<int>& neighbors) {
+  const std::vector<int>& owner = partition.owner();
+  const std::vector<int>& local = partition.local();
+  const int n = int(owner.size());
+  offsets.assign(n + 1, 0);
+  for (int i = 0; i < n; ++i) {
+    const ThreadDomain& d = team[owner[i]];
+    offsets[i + 1] = offsets[i] + d.offsets_[local[i] + 1] - d.offsets_[local[i]];
+  }
+  neighbors.resize(offsets[n]);
+  // A domain's lists keep the bed's order: its members, then its ghosts.
+  for (int i = 0; i < n; ++i) {
+    const ThreadDomain& d = team[owner[i]];
+    const int m = d.own();
+    int* out = neighbors.data() + offsets[i];
+    for (int e = d.offsets_[local[i]]; e < d.offsets_[local[i] + 1]; ++e) {
+      const int k = d.neighbors_[e];
+      *out++ = k < m ? d.members_[k] : d.ghosts_[k - m];
+    }
+  }
+}
+
 void ThreadDomain::collect(const std::vector<ThreadDomain>& team, const DomainPartition& partition, Particles& p,
                            bool kept, int thread) {
   const int threads = partition.threads();

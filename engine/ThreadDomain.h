@@ -87,6 +87,10 @@ class ThreadDomain {
   // domains' last build (ranges as collect()).
   static void collect_build(const std::vector<ThreadDomain>& team, const DomainPartition& partition,
                             Vec3Array& reference, AlignedArray<double>& skins, int thread);
+  // The bed's lists of the domains' last build, each particle's neighbours
+  // in ascending index (NeighborList::neighbors()), once no domain steps.
+  static void collect_lists(const std::vector<ThreadDomain>& team, const DomainPartition& partition,
+                            std::vector<int>& offsets, std::vector<int>& neighbors);
   // Writes the state of the particles that other domains read into outbox
   // `parity` (the step's parity).
   void publish(int parity);

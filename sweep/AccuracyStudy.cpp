@@ -364,8 +364,9 @@ ContactSummary contact_summary(const Simulation& sim) {
   const Particles& p = sim.particles();
   const Scene& scene = sim.scene();
   const NeighborList& list = sim.neighbors();
-  const auto& offsets = list.offsets();
-  const auto& partners = list.partners();
+  // Each pair once, from its lower index, whichever way the lists were built.
+  const auto& offsets = list.neighbor_offsets();
+  const auto& partners = list.neighbors();
   const bool periodic = scene.container.kind == ContainerKind::periodic_box;
   const double side = scene.container.side;
   auto image = [&](double d) { return periodic ? minimum_image(d, side) : d; };
@@ -375,6 +376,7 @@ ContactSummary contact_summary(const Simulation& sim) {
   for (std::size_t i = 0; i < n; ++i) {
     for (int k = offsets[i]; k < offsets[i + 1]; ++k) {
       const int j = partners[k];
+      if (j < int(i)) continue;
       const double dx = image(p.position.x[i] - p.position.x[j]);
       const double dy = image(p.position.y[i] - p.position.y[j]);
       const double dz = p.position.z[i] - p.position.z[j];

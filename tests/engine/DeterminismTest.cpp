@@ -68,6 +68,15 @@ const Particles& landed_bed(const Case& c) {
   return found->second;
 }
 
+// Each listed pair once, whichever way the lists were built.
+std::set<std::pair<int, int>> half_list_pairs(const NeighborList& list) {
+  std::set<std::pair<int, int>> pairs;
+  for (std::size_t i = 0; i + 1 < list.offsets().size(); ++i)
+    for (int e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e)
+      EXPECT_TRUE(pairs.insert(std::minmax(int(i), list.partners()[e])).second) << i << " " << list.partners()[e];
+  return pairs;
+}
+
 // Three threads give a domain with ghosts on both sides, and more threads
 // than cores: the barrier must then yield its core. The domains are slabs
 // (DomainPartition) whose members interleave in the bed's index, numbered by
@@ -75,8 +84,8 @@ const Particles& landed_bed(const Case& c) {
 // contacts by list entry. The slabs are cut anew, in the domains, every
 // eighth build and as the threads' measured speeds change (BlockBalance), so
 // the bits are also shown not to depend on the cut. Between cuts the
-// domains build their lists themselves: the skins and reference positions
-// they end with are those of one thread's builds on the whole bed.
+// domains build their lists themselves: the skins, reference positions and
+// lists they end with are those of one thread's builds on the whole bed.
 TEST_P(Determinism, SameBitsForOneTwoAndThreeThreads) {
   const Scene scene = shaken_scene(GetParam());
   const Particles& bed = landed_bed(GetParam());
@@ -96,6 +105,9 @@ TEST_P(Determinism, SameBitsForOneTwoAndThreeThreads) {
     EXPECT_EQ(one.neighbors().builds(), many.neighbors().builds()) << threads << " threads";
     EXPECT_TRUE(one.neighbors().skins() == many.neighbors().skins()) << threads << " threads";
     EXPECT_TRUE(one.neighbors().reference() == many.neighbors().reference()) << threads << " threads";
+    EXPECT_TRUE(one.neighbors().neighbor_offsets() == many.neighbors().neighbor_offsets()) << threads << " threads";
+    EXPECT_TRUE(one.neighbors().neighbors() == many.neighbors().neighbors()) << threads << " threads";
+    EXPECT_TRUE(half_list_pairs(one.neighbors()) == half_list_pairs(many.neighbors())) << threads << " threads";
   }
 }
 
