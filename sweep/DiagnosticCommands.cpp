@@ -110,6 +110,7 @@ struct BenchOptions {
   std::vector<int> threads{1};
   int jobs = 1;
   int repeats = 1;
+  std::int64_t sample_steps = 0;  // 0: all the steps in one advance
   double settle_time = 0.3;
   double skin = Scene{}.skin;
   double intruder_radius = Intruder{}.radius;
@@ -138,8 +139,10 @@ struct BenchTiming {
 // `threads` OpenMP threads, as a sweep runs its jobs: their particle-steps in
 // all over the time until the last one ends. Side by side, no job waits for
 // another, so one-thread jobs give what the cores give together, the most
-// that as many threads on one job could give.
-BenchTiming time_bench(const Scene& scene, const Particles& bed, int jobs, int threads, std::int64_t steps) {
+// that as many threads on one job could give. Each copy advances
+// `sample_steps` at a time, as a job does between samples (0: all at once).
+BenchTiming time_bench(const Scene& scene, const Particles& bed, int jobs, int threads, std::int64_t steps,
+                       std::int64_t sample_steps) {
   std::latch ready(jobs + 1);
   double steps_per_build = 0;  // the same for every copy
   std::vector<std::thread> workers;
@@ -149,7 +152,8 @@ BenchTiming time_bench(const Scene& scene, const Particles& bed, int jobs, int t
       Simulation sim(scene, bed);
       const long builds_before = sim.neighbors().builds();
       ready.arrive_and_wait();
-      sim.advance(steps);
+      const std::int64_t per = sample_steps > 0 ? sample_steps : steps;
+      for (std::int64_t done = 0; done < steps; done += per) sim.advance(std::min(per, steps - done));
       if (j == 0) steps_per_build = double(steps) / double(sim.neighbors().builds() - builds_before);
     });
   ready.arrive_and_wait();
@@ -214,6 +218,10 @@ void add_bench_command(CLI::App& app) {
                  "rounds over the runs (each bed at each thread count, and the jobs at once), alternating their order; "
                   "medians are printed")
       ->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--sample-steps", options->sample_steps,
+                  "advance this many steps at a time, as a job does between samples (its sample interval over dt); "
+                  "by default all the steps at once")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--settle-time", options->settle_time, "upper bound on settling before timing [s]")
       ->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--integrator", options->integrator, "gear or verlet")
@@ -258,7 +266,8 @@ void add_bench_command(CLI::App& app) {
       for (std::size_t c = 0; c < runs.size(); ++c) {
         Run& run = runs[round % 2 ? runs.size() - 1 - c : c];
         const Bed& bed = beds[run.bed];
-        run.timings.push_back(time_bench(bed.scene, bed.settled.particles, run.jobs, run.threads, o.steps));
+        run.timings.push_back(
+            time_bench(bed.scene, bed.settled.particles, run.jobs, run.threads, o.steps, o.sample_steps));
       }
       // Against the bed's first run, and the first bed's same run.
       for (std::size_t c = 0; c < runs.size(); ++c) {
@@ -301,6 +310,7 @@ void add_bench_command(CLI::App& app) {
     const bool threaded = std::any_of(o.threads.begin(), o.threads.end(), [](int t) { return t > 1; });
     nlohmann::json out{{"steps", o.steps},
                        {"repeats", o.repeats},
+                       {"sample_steps", o.sample_steps > 0 ? o.sample_steps : o.steps},
                        {"integrator", o.integrator},
                        {"beds", bed_reports},
                        {"runs", run_reports}};

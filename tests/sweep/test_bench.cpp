@@ -99,6 +99,28 @@ TEST(BenchTest, JobsAtOnceReportTheirParticleStepsInAll) {
   EXPECT_EQ(runs[2]["steps_per_neighbor_build"], runs[0]["steps_per_neighbor_build"]);
 }
 
+// `--sample-steps K`: each copy advances K steps at a time, as a job between
+// its samples; it goes on from where it stopped, so it makes all the steps
+// and rebuilds its lists where it would in one go.
+TEST(BenchTest, SampledAdvancesMakeTheStepsOfOneGo) {
+  auto bench = [](const std::string& sampling) {
+    const auto out = run(std::string(SEGSWEEP_BINARY) +
+                         " bench --grains 150 --steps 302 --settle-time 0.02 --threads 1,2 --jobs 2" + sampling +
+                         " --json");
+    EXPECT_EQ(out.status, 0) << out.text;
+    return nlohmann::json::parse(out.text);
+  };
+  const auto whole = bench(""), sampled = bench(" --sample-steps 7");
+  EXPECT_EQ(whole["sample_steps"], 302);
+  EXPECT_EQ(sampled["sample_steps"], 7);
+  ASSERT_EQ(sampled["runs"].size(), 3u);
+  for (std::size_t c = 0; c < 3; ++c) {
+    const double builds = 302 / sampled["runs"][c]["steps_per_neighbor_build"].get<double>();
+    EXPECT_GT(builds, 1) << c;  // the lists were rebuilt along the way
+    EXPECT_EQ(sampled["runs"][c]["steps_per_neighbor_build"], whole["runs"][c]["steps_per_neighbor_build"]) << c;
+  }
+}
+
 TEST(BenchTest, RefusesZeroRepeats) {
   const auto out = run(std::string(SEGSWEEP_BINARY) + " bench --repeats 0");
   EXPECT_NE(out.status, 0);
