@@ -153,7 +153,7 @@ void NeighborList::adopt(const Vec3Array& r, AlignedArray<double> skins, std::ve
   reference_ = r;
   skins_ = std::move(skins);
   weights_.resize(n);
-  for (int i = 0; i < n; ++i) weights_[i] = (skin_ / skins_[i]) * (skin_ / skins_[i]);
+  for (int i = 0; i < n; ++i) weights_[i] = weight(skins_[i]);
   neighbor_offsets_ = std::move(neighbor_offsets), neighbors_ = std::move(neighbors);
   offsets_.assign(n + 1, 0);
   partners_.clear();
@@ -178,7 +178,7 @@ void NeighborList::make_lists(const Particles& p, const Vec3Array& r, AlignedArr
     if (!(s >= skin_) || !std::isfinite(s))
       throw std::invalid_argument("particle " + std::to_string(i) + "'s neighbour skin " + std::to_string(s) +
                                   " m is not a finite skin of at least the base skin, " + std::to_string(skin_) + " m");
-    weights_[i] = (skin_ / s) * (skin_ / s);
+    weights_[i] = weight(s);
     reach_[i] = p.radius[i] + 0.5 * s;
   }
 

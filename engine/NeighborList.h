@@ -134,6 +134,7 @@ class NeighborList {
 
   void index_neighbors(int particle_count);
   void make_lists(const Particles& particles, const Vec3Array& at, AlignedArray<double> skins);
+  double weight(double skin) const { return (skin_ / skin) * (skin_ / skin); }  // of a displacement (weights())
 
   double skin_, side_;
   std::vector<int> offsets_, partners_, neighbor_offsets_, neighbors_;

@@ -140,7 +140,7 @@ struct BenchTiming {
 // all over the time until the last one ends. Side by side, no job waits for
 // another, so one-thread jobs give what the cores give together, the most
 // that as many threads on one job could give. Each copy advances
-// `sample_steps` at a time, as a job does between samples (0: all at once).
+// `sample_steps` at a time, as a job does between samples.
 BenchTiming time_bench(const Scene& scene, const Particles& bed, int jobs, int threads, std::int64_t steps,
                        std::int64_t sample_steps) {
   std::latch ready(jobs + 1);
@@ -152,8 +152,8 @@ BenchTiming time_bench(const Scene& scene, const Particles& bed, int jobs, int t
       Simulation sim(scene, bed);
       const long builds_before = sim.neighbors().builds();
       ready.arrive_and_wait();
-      const std::int64_t per = sample_steps > 0 ? sample_steps : steps;
-      for (std::int64_t done = 0; done < steps; done += per) sim.advance(std::min(per, steps - done));
+      for (std::int64_t done = 0; done < steps; done += sample_steps)
+        sim.advance(std::min(sample_steps, steps - done));
       if (j == 0) steps_per_build = double(steps) / double(sim.neighbors().builds() - builds_before);
     });
   ready.arrive_and_wait();
@@ -234,6 +234,7 @@ void add_bench_command(CLI::App& app) {
   cmd->add_flag("--json", options->json, "print JSON");
   cmd->callback([options] {
     const BenchOptions& o = *options;
+    const std::int64_t sample_steps = o.sample_steps > 0 ? o.sample_steps : o.steps;
     struct Bed {
       Scene scene;
       SettledBed settled;
@@ -267,7 +268,7 @@ void add_bench_command(CLI::App& app) {
         Run& run = runs[round % 2 ? runs.size() - 1 - c : c];
         const Bed& bed = beds[run.bed];
         run.timings.push_back(
-            time_bench(bed.scene, bed.settled.particles, run.jobs, run.threads, o.steps, o.sample_steps));
+            time_bench(bed.scene, bed.settled.particles, run.jobs, run.threads, o.steps, sample_steps));
       }
       // Against the bed's first run, and the first bed's same run.
       for (std::size_t c = 0; c < runs.size(); ++c) {
@@ -310,7 +311,7 @@ void add_bench_command(CLI::App& app) {
     const bool threaded = std::any_of(o.threads.begin(), o.threads.end(), [](int t) { return t > 1; });
     nlohmann::json out{{"steps", o.steps},
                        {"repeats", o.repeats},
-                       {"sample_steps", o.sample_steps > 0 ? o.sample_steps : o.steps},
+                       {"sample_steps", sample_steps},
                        {"integrator", o.integrator},
                        {"beds", bed_reports},
                        {"runs", run_reports}};
