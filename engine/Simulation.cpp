@@ -206,16 +206,26 @@ void Simulation::store_accelerations() {
 // displacements alternate between two copies, so a thread may publish step
 // s + 1 while another still reads step s. Synchronisation dominates a step
 // of a thousand particles on two cores, so a step waits once, for the stamps
-// (StampedDisplacement), with no fork or join and no system call.
+// (StampedDisplacement), with no fork or join and no system call. The run's
+// last step predicts and stamps nothing: a team that goes on in its domains
+// stamps that step once it has predicted the next (each stamp is written
+// once, so a waiter never mistakes an old one for it).
 template <class Integrator, class E>
 void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   if (steps <= 0) return;
   const int n = int(particles_.size());
   domains_.resize(omp_get_max_threads());
-  int used_threads = 1;
   const CorePinning pinning;
-  {
+  // A run that samples every few hundred steps would otherwise pay, at every
+  // start, for entering the domains anew: a team that still holds the bed
+  // predicts the first step in its domains and decides there whether the
+  // lists hold, as after any other step.
+  bool resume = resumable_ && partition_.threads() == omp_get_max_threads();
+  resumable_ = false;
+  bool hold = true;
+  if (!resume) {
     const auto q = integrator.bind(particles_);
+    int used_threads = 1;
 #pragma omp parallel
     {
       pinning.pin(omp_get_thread_num(), omp_get_num_threads());
@@ -227,19 +237,20 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
 #pragma omp master
       used_threads = omp_get_num_threads();
     }
+    const Displacement start = moved(used_threads, 0);
+    hold = neighbors_.holds(start);
+    centre_ = start.middle();
   }
   const int grains = int(particles_.grain_count);
   grain_radius_max_ = grains ? *std::max_element(particles_.radius.begin(), particles_.radius.begin() + grains) : 0;
   ranked_speeds_.resize(grains);
   built_reference_.resize(n), built_skins_.resize(n), cut_keys_.resize(n);
-  const Displacement start = moved(used_threads, 0);
-  bool hold = neighbors_.holds(start);
-  centre_ = start.middle();
   const std::int64_t last = step_ + steps;
   while (step_ < last) {
-    if (!hold) rebuild_neighbors();
+    if (!hold) rebuild_neighbors(), hold = true;
     const std::int64_t first = step_;
     std::int64_t reached = first;
+    int team = 1;
     TeamBarrier barrier(omp_get_max_threads());
     balance_.open(omp_get_max_threads());
 #pragma omp parallel
@@ -247,7 +258,9 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       const int t = omp_get_thread_num(), threads = omp_get_num_threads();
       pinning.pin(t, threads);
       ThreadDomain& d = domains_[t];
-      enter_domain(d, barrier);
+      if (!resume) enter_domain(d, barrier);
+      else if (threads != partition_.threads()) throw std::logic_error("a team resumed with another size");
+      bool resuming = resume;
       bool rebuild_follows = false;
       std::array<double, 3> centre = centre_;  // every thread's the same
       std::int64_t step = first;
@@ -258,9 +271,11 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
                                                d.acceleration.z.data()};
         const double* const angular[3] = {d.angular_acceleration.x.data(), d.angular_acceleration.y.data(),
                                           d.angular_acceleration.z.data()};
-        // The first step's ghosts came with the domain.
-        find_own_contacts<E>(d.particles, d.force, d.contacts);
-        compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
+        // The first step's ghosts came with the domain, unless it resumes.
+        if (!resuming) {
+          find_own_contacts<E>(d.particles, d.force, d.contacts);
+          compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
+        }
         // One step in eight is timed, from the end of a step's wait to the
         // start of the next: its two clock reads cost about 1 % of a step.
         using Clock = std::chrono::steady_clock;
@@ -268,35 +283,44 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         Clock::duration busy{};
         bool timed = false;
         while (step < last) {
-          const int parity = int(step & 1);
-          const WallMotion wall =
-              WallMotion::at<E::vibration>(scene_.vibration, double(step + 1) * scene_.time_step);
-          finish_accelerations<E>(d.particles, d.list, d.force, d.contacts, wall, d.acceleration,
-                                  d.angular_acceleration);
-          if (step + 1 == last) {
-            integrator.template correct<E::rotation, false>(q, 0, own, acceleration, angular);
-            d.moved[parity].displacement = {};
+          // The step the displacement and outbox are of: the one predicted
+          // (the last run's for a team that resumes).
+          const int parity = int((step - resuming) & 1);
+          if (resuming) {
+            integrator.template predict<E::rotation>(q, 0, own);
+            resuming = false;
           } else {
+            const WallMotion wall =
+                WallMotion::at<E::vibration>(scene_.vibration, double(step + 1) * scene_.time_step);
+            finish_accelerations<E>(d.particles, d.list, d.force, d.contacts, wall, d.acceleration,
+                                    d.angular_acceleration);
+            if (step + 1 == last) {  // predicts nothing: the centre stays; the region's end waits
+              integrator.template correct<E::rotation, false>(q, 0, own, acceleration, angular);
+              ++step;
+#pragma omp master
+              reached = step, centre_ = centre;
+              rebuild_follows = false;
+              break;
+            }
             integrator.template correct<E::rotation, true>(q, 0, own, acceleration, angular);
-            d.moved[parity].displacement = displacement(d.particles.position, d.reference, d.weight, 0, own, centre);
-            d.publish(parity);
+            ++step;
           }
-          ++step;
+          d.moved[parity].displacement = displacement(d.particles.position, d.reference, d.weight, 0, own, centre);
+          d.publish(parity);
           // The next step's own contacts, found while the others publish;
           // lost if the lists must be rebuilt.
           d.moved[parity].stamp(step);
-          if (step < last) find_own_contacts<E>(d.particles, d.force, d.contacts);
+          find_own_contacts<E>(d.particles, d.force, d.contacts);
           if (timed) busy += Clock::now() - resumed;
           for (int u = 0; u < threads; ++u)
             if (u != t) domains_[u].moved[parity].await(step);
           timed = threads > 1 && (step & 7) == 0;
           if (timed) resumed = Clock::now();
           const Displacement all = moved(threads, parity);
-          const bool holding = neighbors_.holds(all);
-          if (!holding || step == last) {  // the last step predicts nothing: the centre stays
+          if (!neighbors_.holds(all)) {
 #pragma omp master
-            reached = step, hold = holding, centre_ = centre;
-            rebuild_follows = step < last;
+            reached = step, hold = false, centre_ = centre;
+            rebuild_follows = true;
             break;
           }
           centre = all.middle();
@@ -327,14 +351,19 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         build_in_domains(d, barrier, cut_in_domains_);
         centre = {};
       }
-      // A domain cut anew takes all its state from the shared arrays.
-      const bool keep = rebuild_follows && !repartition_;
+      // A domain cut anew takes all its state from the shared arrays; one
+      // that stays gives back, for a rebuild, only what moves.
+      const bool keep = !repartition_;
       d.leave(particles_, keep);
-      ThreadDomain::collect(domains_, partition_, particles_, keep, t);
+      ThreadDomain::collect(domains_, partition_, particles_, keep && rebuild_follows, t);
       if (lists_stale_ && !rebuild_follows)
         ThreadDomain::collect_build(domains_, partition_, built_reference_, built_skins_, t);
+#pragma omp master
+      team = threads;
     }
     step_ = reached;
+    resume = false;
+    resumable_ = step_ == last && team > 1 && !repartition_;
   }
   if (lists_stale_) {
     std::vector<int> offsets, neighbors;

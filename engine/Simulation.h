@@ -82,6 +82,9 @@ class Simulation {
   // theirs, collected): the whole bed's are assembled from the domains' at
   // the end of the run (ThreadDomain::collect_lists), not built again.
   bool lists_stale_ = false;
+  // The domains hold the bed as the last run left it, and the next run goes
+  // on in them (see run()).
+  bool resumable_ = false;
   Vec3Array built_reference_;
   AlignedArray<double> built_skins_;
   std::vector<double> ranked_speeds_;  // the grains' squared speeds, domain after domain

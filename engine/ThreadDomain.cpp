@@ -17,7 +17,7 @@ namespace {
 
 // What moves: what a rebuild and other domains' contacts read of a particle,
 // besides its constant radius and mass (Ω only in a rotating set).
-constexpr Vec3Array Particles::*moving[] = {&Particles::position, &Particles::velocity, &Particles::omega};
+constexpr Vec3Array Particles::*moving_state[] = {&Particles::position, &Particles::velocity, &Particles::omega};
 constexpr AlignedArray<double> Vec3Array::*axes[] = {&Vec3Array::x, &Vec3Array::y, &Vec3Array::z};
 
 // copy[first + k] = source[which[k]]: a domain's members, or its ghosts, out of the bed's arrays.
@@ -108,7 +108,7 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
       for (auto axis : axes) take(p.position.*axis, particles.position.*axis, members_, 0);
     // Of a ghost, contacts read these alone; its derivatives stay unset.
     take(p.radius, particles.radius, ghosts_, m), take(p.inv_mass, particles.inv_mass, ghosts_, m);
-    for (auto state : moving)
+    for (auto state : moving_state)
       for (auto axis : axes)
         if ((p.*state).size()) take(p.*state.*axis, particles.*state.*axis, ghosts_, m);
   }
@@ -459,7 +459,7 @@ void ThreadDomain::collect_lists(const std::vector<ThreadDomain>& team, const Do
 }
 
 void ThreadDomain::collect(const std::vector<ThreadDomain>& team, const DomainPartition& partition, Particles& p,
-                           bool kept, int thread) {
+                           bool moving, int thread) {
   const int threads = partition.threads();
   if (threads == 1) return;
   const auto [begin, end] = share(int(p.size()), thread, threads);
@@ -469,8 +469,8 @@ void ThreadDomain::collect(const std::vector<ThreadDomain>& team, const DomainPa
   auto put = [&](AlignedArray<double>& to) {
     for (int i = begin; i < end; ++i) to[i] = from[owner[i]][local[i]];
   };
-  if (kept) {
-    for (auto state : moving)
+  if (moving) {
+    for (auto state : moving_state)
       for (auto axis : axes)
         if ((p.*state).size()) {
           for (int t = 0; t < threads; ++t) from[t] = (team[t].particles.*state.*axis).data();

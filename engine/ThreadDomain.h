@@ -100,17 +100,17 @@ class ThreadDomain {
   // Reads the ghosts' state from their owners' outboxes `parity`.
   void gather(const std::vector<ThreadDomain>& team, int parity);
   // Ends the domain's part: a team of one gives `p` back; another domain
-  // keeps its state for the next enter() with the same members, or gives it
-  // all up to collect().
+  // keeps its state, if `keep`, for the next enter() with the same members
+  // or for the next run to go on in it.
   void leave(Particles& p, bool keep);
   // Once every domain of the partition's team has stepped for the last
   // time: thread `thread`'s share of `p` back from the domains, only what a
   // rebuild and the other domains' ghosts read (positions, velocities, spins)
-  // if they keep their state. Each thread stores a range of its own: the
-  // domains' members interleave, and storing them from each domain would
-  // share cache lines between cores.
+  // if `moving`. Each thread stores a range of its own: the domains' members
+  // interleave, and storing them from each domain would share cache lines
+  // between cores.
   static void collect(const std::vector<ThreadDomain>& team, const DomainPartition& partition, Particles& p,
-                      bool kept, int thread);
+                      bool moving, int thread);
 
   int own() const { return int(members_.size()); }
 

@@ -111,6 +111,29 @@ TEST_P(Determinism, SameBitsForOneTwoAndThreeThreads) {
   }
 }
 
+// A job advances from one sample to the next, and a team of threads goes on
+// in the domains it ended with (Simulation::run): the first step of each
+// advance is predicted there. Advances of one step and of a few, across
+// rebuilds, and a change of team between two, give one advance's bits,
+// rebuild schedule and lists.
+TEST_P(Determinism, SameBitsAdvancedInPieces) {
+  const Scene scene = shaken_scene(GetParam());
+  const Particles& bed = landed_bed(GetParam());
+  const Simulation whole = uninterrupted(scene, bed);
+  for (int threads : {2, 3}) {
+    omp_set_num_threads(threads);
+    Simulation pieces(scene, bed);
+    for (std::int64_t k = 0; pieces.step() < steps; ++k) {
+      if (pieces.step() >= steps / 2) omp_set_num_threads(5 - threads);  // 2 and 3 swap halfway
+      pieces.advance(std::min<std::int64_t>(k % 3 == 0 ? 1 : 1 + k % 29, steps - pieces.step()));
+    }
+    EXPECT_EQ(first_difference(whole.particles(), pieces.particles()), "") << threads << " threads first";
+    EXPECT_EQ(whole.neighbors().builds(), pieces.neighbors().builds()) << threads << " threads first";
+    EXPECT_TRUE(whole.neighbors().reference() == pieces.neighbors().reference()) << threads << " threads first";
+    EXPECT_TRUE(whole.neighbors().neighbors() == pieces.neighbors().neighbors()) << threads << " threads first";
+  }
+}
+
 // Fewer grains than threads leaves some threads an empty block, and one
 // thread's block may hold every grain while the others still start.
 TEST(FewGrains, SameBitsWhenThreadsOutnumberGrains) {
