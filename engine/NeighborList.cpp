@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -109,11 +110,10 @@ void NeighborList::relative_speeds2(const Vec3Array& v, int begin, int end, cons
                         (v.z[i] - mean[2]) * (v.z[i] - mean[2]);
 }
 
-double NeighborList::next_after_fastest(std::vector<double>& ranked) {
-  const int grains = int(ranked.size()), fast = grains / 10;
-  if (fast == 0) return std::numeric_limits<double>::infinity();
-  const auto next = ranked.begin() + (grains - 1 - fast);
-  std::nth_element(ranked.begin(), next, ranked.end());
+double NeighborList::next_after_fastest(std::vector<double>& speeds2, int grains) {
+  if (ranked(grains) == 1) return std::numeric_limits<double>::infinity();
+  const auto next = speeds2.begin() + (ranked(grains) - 1);
+  std::nth_element(speeds2.begin(), next, speeds2.end(), std::greater<>());
   return *next;
 }
 
@@ -136,7 +136,7 @@ AlignedArray<double> NeighborList::skins_for(const Particles& p) const {
   std::vector<double> speed2(grains);
   relative_speeds2(p.velocity, 0, grains, mean_velocity(sum, grains), speed2.data());
   std::vector<double> ranked = speed2;
-  const double next2 = next_after_fastest(ranked);
+  const double next2 = next_after_fastest(ranked, grains);
   const double radius_max = *std::max_element(p.radius.begin(), p.radius.begin() + grains);
   for (int i = 0; i < grains; ++i) skins[i] = skin_of(speed2[i], next2, p.radius[i], radius_max);
   return skins;

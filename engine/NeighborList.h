@@ -89,9 +89,13 @@ class NeighborList {
   // Squared speeds relative to `mean` of particles begin..end.
   static void relative_speeds2(const Vec3Array& v, int begin, int end, const std::array<double, 3>& mean,
                                double* speed2);
-  // The squared speed of the grain next after the fastest tenth of the
-  // grains' `ranked` (reordered), or +∞ if they are too few to have one.
-  static double next_after_fastest(std::vector<double>& ranked);
+  // How many of `grains` grains rank among the fastest, and next after them:
+  // the fastest tenth and one more.
+  static int ranked(int grains) { return grains / 10 + 1; }
+  // The squared speed of the grain next after the fastest tenth of `grains`
+  // grains, from `speeds2` (reordered), which hold at least the ranked()
+  // fastest of theirs; +∞ if they are too few to have a fastest tenth.
+  static double next_after_fastest(std::vector<double>& speeds2, int grains);
   // The skin of a grain of radius `radius` with squared relative speed
   // `speed2`, the largest grain's radius being `radius_max`.
   double skin_of(double speed2, double next2, double radius, double radius_max) const;

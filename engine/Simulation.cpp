@@ -243,7 +243,6 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   }
   const int grains = int(particles_.grain_count);
   grain_radius_max_ = grains ? *std::max_element(particles_.radius.begin(), particles_.radius.begin() + grains) : 0;
-  ranked_speeds_.resize(grains);
   built_reference_.resize(n), built_skins_.resize(n), cut_keys_.resize(n);
   const std::int64_t last = step_ + steps;
   while (step_ < last) {
@@ -391,9 +390,9 @@ void Simulation::build_in_domains(ThreadDomain& domain, TeamBarrier& barrier, bo
   }
   domain.begin_build(neighbors_, partition_.axis(), grains, grain_radius_max_);
   barrier.wait(t, threads);
-  domain.measure_speeds(domains_, t, grains, ranked_speeds_);
+  domain.measure_speeds(domains_, grains);
   barrier.wait(t, threads);
-  domain.choose_skins(ranked_speeds_, neighbors_, domains_, t);
+  domain.choose_skins(neighbors_, domains_, t, grains);
   barrier.wait(t, threads);
   domain.finish_build(domains_, t, particles_, neighbors_, force_parameters_, effects_.rotation);
 #pragma omp master

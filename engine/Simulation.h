@@ -87,7 +87,6 @@ class Simulation {
   bool resumable_ = false;
   Vec3Array built_reference_;
   AlignedArray<double> built_skins_;
-  std::vector<double> ranked_speeds_;  // the grains' squared speeds, domain after domain
   double grain_radius_max_ = 0;
   // A shaken bed mixes: slabs are cut anew every few builds, in the domains,
   // and the axis chosen anew, on the whole bed, every few of those.

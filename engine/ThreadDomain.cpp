@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <bit>
 #include <cstdint>
+#include <functional>
 #include <utility>
 
 #if defined(__x86_64__)
@@ -193,18 +194,19 @@ void ThreadDomain::begin_build(const NeighborList& lists, int axis, int grains, 
   NeighborList::add_velocities(particles.velocity, 0, own_grains_, velocity_sum_);
 }
 
-void ThreadDomain::measure_speeds(const std::vector<ThreadDomain>& team, int thread, int grains,
-                                  std::vector<double>& ranked) {
+// The bed's fastest are among each domain's fastest: every thread ranks its
+// own grains, and then only the few each found, not the whole bed's.
+void ThreadDomain::measure_speeds(const std::vector<ThreadDomain>& team, int grains) {
   NeighborList::VelocitySum sum{};
-  int before = 0;
-  for (std::size_t u = 0; u < team.size(); ++u) {
-    for (int a = 0; a < 3; ++a) sum[a] += team[u].velocity_sum_[a];
-    if (int(u) < thread) before += team[u].own_grains_;
-  }
+  for (const ThreadDomain& u : team)
+    for (int a = 0; a < 3; ++a) sum[a] += u.velocity_sum_[a];
   speed2_.resize(own_grains_);
   NeighborList::relative_speeds2(particles.velocity, 0, own_grains_, NeighborList::mean_velocity(sum, grains),
                                  speed2_.data());
-  std::copy(speed2_.begin(), speed2_.end(), ranked.begin() + before);
+  fastest_ = speed2_;
+  const auto kept = fastest_.begin() + std::min(own_grains_, NeighborList::ranked(grains));
+  std::nth_element(fastest_.begin(), kept, fastest_.end(), std::greater<>());
+  fastest_.erase(kept, fastest_.end());
 }
 
 // Bounding every member's reach by an intruder's would widen the halo by the
@@ -228,10 +230,12 @@ bool ThreadDomain::may_reach(const double* position, double reach) const {
   return false;
 }
 
-void ThreadDomain::choose_skins(std::vector<double> ranked, const NeighborList& lists,
-                                const std::vector<ThreadDomain>& team, int thread) {
+void ThreadDomain::choose_skins(const NeighborList& lists, const std::vector<ThreadDomain>& team, int thread,
+                                int grains) {
   const int m = own();
-  const double next2 = NeighborList::next_after_fastest(ranked);
+  ranked_.clear();
+  for (const ThreadDomain& u : team) ranked_.insert(ranked_.end(), u.fastest_.begin(), u.fastest_.end());
+  const double next2 = NeighborList::next_after_fastest(ranked_, grains);
   skins_.resize(m);
   for (int i = 0; i < m; ++i)
     skins_[i] = i < own_grains_ ? lists.skin_of(speed2_[i], next2, particles.radius[i], radius_max_)

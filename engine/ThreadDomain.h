@@ -54,12 +54,13 @@ class ThreadDomain {
   //    (NeighborList::skins_for).
   void begin_build(const NeighborList& lists, int axis, int grains, double radius_max);
   // 2. Their grains' squared speeds relative to the team's mean velocity,
-  //    also into the team's `ranked`, domain after domain.
-  void measure_speeds(const std::vector<ThreadDomain>& team, int thread, int grains, std::vector<double>& ranked);
-  // 3. Their skins, the fastest tenth found in `ranked`; published, with
-  //    their state, if another domain's members may reach them.
-  void choose_skins(std::vector<double> ranked, const NeighborList& lists, const std::vector<ThreadDomain>& team,
-                    int thread);
+  //    and the fastest of them that may rank among the bed's fastest
+  //    (NeighborList::ranked).
+  void measure_speeds(const std::vector<ThreadDomain>& team, int grains);
+  // 3. Their skins, the bed's fastest tenth found among the team's fastest;
+  //    published, with their state, if another domain's members may reach
+  //    them.
+  void choose_skins(const NeighborList& lists, const std::vector<ThreadDomain>& team, int thread, int grains);
   // 4. Their lists from their own state and the others' published; ghosts
   //    and contacts taken as enter() takes them. `p` gives radii and masses.
   void finish_build(const std::vector<ThreadDomain>& team, int thread, const Particles& p, const NeighborList& lists,
@@ -155,6 +156,8 @@ class ThreadDomain {
   int own_grains_ = 0;          // members that are grains: the first ones
   NeighborList::VelocitySum velocity_sum_{};
   std::vector<double> speed2_;  // of the member grains
+  std::vector<double> fastest_;  // the largest of speed2_, as many as may rank among the bed's
+  std::vector<double> ranked_;   // the team's fastest_, all together
   AlignedArray<double> skins_;  // of the members
   // What a domain publishes of each member that another domain's members may reach.
   enum Row { row_index, row_position, row_skin = 4, row_velocity, row_omega = 8 };
