@@ -135,8 +135,8 @@ AlignedArray<double> NeighborList::skins_for(const Particles& p) const {
   add_velocities(p.velocity, 0, grains, sum);
   std::vector<double> speed2(grains);
   relative_speeds2(p.velocity, 0, grains, mean_velocity(sum, grains), speed2.data());
-  std::vector<double> ranked = speed2;
-  const double next2 = next_after_fastest(ranked, grains);
+  std::vector<double> reordered = speed2;
+  const double next2 = next_after_fastest(reordered, grains);
   const double radius_max = *std::max_element(p.radius.begin(), p.radius.begin() + grains);
   for (int i = 0; i < grains; ++i) skins[i] = skin_of(speed2[i], next2, p.radius[i], radius_max);
   return skins;

@@ -249,7 +249,6 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
     if (!hold) rebuild_neighbors(), hold = true;
     const std::int64_t first = step_;
     std::int64_t reached = first;
-    int team = 1;
     TeamBarrier barrier(omp_get_max_threads());
     balance_.open(omp_get_max_threads());
 #pragma omp parallel
@@ -357,12 +356,10 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       ThreadDomain::collect(domains_, partition_, particles_, keep && rebuild_follows, t);
       if (lists_stale_ && !rebuild_follows)
         ThreadDomain::collect_build(domains_, partition_, built_reference_, built_skins_, t);
-#pragma omp master
-      team = threads;
     }
     step_ = reached;
     resume = false;
-    resumable_ = step_ == last && team > 1 && !repartition_;
+    resumable_ = step_ == last && partition_.threads() > 1 && !repartition_;
   }
   if (lists_stale_) {
     std::vector<int> offsets, neighbors;
