@@ -216,31 +216,15 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   const int n = int(particles_.size());
   domains_.resize(omp_get_max_threads());
   const CorePinning pinning;
-  // A run that samples every few hundred steps would otherwise pay, at every
-  // start, for entering the domains anew: a team that still holds the bed
-  // predicts the first step in its domains and decides there whether the
-  // lists hold, as after any other step.
-  bool resume = resumable_ && partition_.threads() == omp_get_max_threads();
+  // The run's first step is predicted in the domains, which then decide
+  // whether the lists hold, as after any other step. A run that samples
+  // every few hundred steps would otherwise pay, at every start, for
+  // entering the domains anew: a team that still holds the bed goes on in
+  // its domains.
+  const bool resume = resumable_;
   resumable_ = false;
   bool hold = true;
-  if (!resume) {
-    const auto q = integrator.bind(particles_);
-    int used_threads = 1;
-#pragma omp parallel
-    {
-      pinning.pin(omp_get_thread_num(), omp_get_num_threads());
-      int begin, end;
-      balance_.block(n, omp_get_thread_num(), omp_get_num_threads(), begin, end);
-      integrator.template predict<E::rotation>(q, begin, end);
-      domains_[omp_get_thread_num()].moved[0].displacement =
-          displacement(particles_.position, neighbors_.reference(), neighbors_.weights(), begin, end, centre_);
-#pragma omp master
-      used_threads = omp_get_num_threads();
-    }
-    const Displacement start = moved(used_threads, 0);
-    hold = neighbors_.holds(start);
-    centre_ = start.middle();
-  }
+  bool predicted = false;  // the run's first step, by its first region
   const int grains = int(particles_.grain_count);
   grain_radius_max_ = grains ? *std::max_element(particles_.radius.begin(), particles_.radius.begin() + grains) : 0;
   built_reference_.resize(n), built_skins_.resize(n), cut_keys_.resize(n);
@@ -256,9 +240,9 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       const int t = omp_get_thread_num(), threads = omp_get_num_threads();
       pinning.pin(t, threads);
       ThreadDomain& d = domains_[t];
-      if (!resume) enter_domain(d, barrier);
-      else if (threads != partition_.threads()) throw std::logic_error("a team resumed with another size");
-      bool resuming = resume;
+      // Every thread reads the partition before any cuts it anew.
+      if (!(resume && !predicted && threads == partition_.threads())) enter_domain(d, barrier);
+      bool unpredicted = !predicted;
       bool rebuild_follows = false;
       std::array<double, 3> centre = centre_;  // every thread's the same
       std::int64_t step = first;
@@ -269,8 +253,9 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
                                                d.acceleration.z.data()};
         const double* const angular[3] = {d.angular_acceleration.x.data(), d.angular_acceleration.y.data(),
                                           d.angular_acceleration.z.data()};
-        // The first step's ghosts came with the domain, unless it resumes.
-        if (!resuming) {
+        // The first step's ghosts came with the domain, or come once it is
+        // predicted here.
+        if (!unpredicted) {
           find_own_contacts<E>(d.particles, d.force, d.contacts);
           compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
         }
@@ -282,11 +267,11 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         bool timed = false;
         while (step < last) {
           // The step the displacement and outbox are of: the one predicted
-          // (the last run's for a team that resumes).
-          const int parity = int((step - resuming) & 1);
-          if (resuming) {
+          // (the last run's, for the run's first step).
+          const int parity = int((step - unpredicted) & 1);
+          if (unpredicted) {
             integrator.template predict<E::rotation>(q, 0, own);
-            resuming = false;
+            unpredicted = false;
           } else {
             const WallMotion wall =
                 WallMotion::at<E::vibration>(scene_.vibration, double(step + 1) * scene_.time_step);
@@ -358,7 +343,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         ThreadDomain::collect_build(domains_, partition_, built_reference_, built_skins_, t);
     }
     step_ = reached;
-    resume = false;
+    predicted = true;
     resumable_ = step_ == last && partition_.threads() > 1 && !repartition_;
   }
   if (lists_stale_) {

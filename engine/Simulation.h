@@ -39,6 +39,12 @@ class Simulation {
   Simulation(const Scene& scene, Particles particles);
   // Continues exactly where `state` was taken.
   Simulation(const Scene& scene, SimulationState state);
+  // Its domains point into their own arrays and outlive an advance: a copy
+  // would run on the original's. Take state() instead.
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+  Simulation(Simulation&&) = default;
+  Simulation& operator=(Simulation&&) = default;
 
   void advance(std::int64_t steps);
 

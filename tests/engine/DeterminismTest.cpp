@@ -114,23 +114,33 @@ TEST_P(Determinism, SameBitsForOneTwoAndThreeThreads) {
 // A job advances from one sample to the next, and a team of threads goes on
 // in the domains it ended with (Simulation::run): the first step of each
 // advance is predicted there. Advances of one step and of a few, across
-// rebuilds, and a change of team between two, give one advance's bits,
-// rebuild schedule and lists.
+// rebuilds in the domains and, past the 64th build, on the whole bed, and a
+// change of team halfway, give at every sample the bits, the displacements'
+// centre and the lists of one thread advanced alike (itself the same as
+// one advance: ResumedEveryFewStepsKeepsTheRebuildSchedule).
 TEST_P(Determinism, SameBitsAdvancedInPieces) {
   const Scene scene = shaken_scene(GetParam());
   const Particles& bed = landed_bed(GetParam());
-  const Simulation whole = uninterrupted(scene, bed);
+  constexpr std::int64_t run = 3 * steps;
   for (int threads : {2, 3}) {
-    omp_set_num_threads(threads);
+    omp_set_num_threads(1);
+    Simulation one(scene, bed);
     Simulation pieces(scene, bed);
-    for (std::int64_t k = 0; pieces.step() < steps; ++k) {
-      if (pieces.step() >= steps / 2) omp_set_num_threads(5 - threads);  // 2 and 3 swap halfway
-      pieces.advance(std::min<std::int64_t>(k % 3 == 0 ? 1 : 1 + k % 29, steps - pieces.step()));
+    for (std::int64_t k = 0; pieces.step() < run; ++k) {
+      const std::int64_t piece = std::min<std::int64_t>(k % 3 == 0 ? 1 : 1 + k % 29, run - pieces.step());
+      omp_set_num_threads(1);
+      one.advance(piece);
+      omp_set_num_threads(pieces.step() < run / 2 ? threads : 5 - threads);  // 2 and 3 swap halfway
+      pieces.advance(piece);
+      ASSERT_EQ(first_difference(one.particles(), pieces.particles()), "") << threads << " threads first, step "
+                                                                         << pieces.step();
+      ASSERT_EQ(one.state().neighbor_centre, pieces.state().neighbor_centre) << "step " << pieces.step();
     }
-    EXPECT_EQ(first_difference(whole.particles(), pieces.particles()), "") << threads << " threads first";
-    EXPECT_EQ(whole.neighbors().builds(), pieces.neighbors().builds()) << threads << " threads first";
-    EXPECT_TRUE(whole.neighbors().reference() == pieces.neighbors().reference()) << threads << " threads first";
-    EXPECT_TRUE(whole.neighbors().neighbors() == pieces.neighbors().neighbors()) << threads << " threads first";
+    EXPECT_GT(one.neighbors().builds(), 64);
+    EXPECT_EQ(one.neighbors().builds(), pieces.neighbors().builds()) << threads << " threads first";
+    EXPECT_TRUE(one.neighbors().skins() == pieces.neighbors().skins()) << threads << " threads first";
+    EXPECT_TRUE(one.neighbors().reference() == pieces.neighbors().reference()) << threads << " threads first";
+    EXPECT_TRUE(one.neighbors().neighbors() == pieces.neighbors().neighbors()) << threads << " threads first";
   }
 }
 
