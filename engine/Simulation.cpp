@@ -241,7 +241,8 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       pinning.pin(t, threads);
       ThreadDomain& d = domains_[t];
       // Every thread reads the partition before any cuts it anew.
-      if (!(resume && !predicted && threads == partition_.threads())) enter_domain(d, barrier);
+      if (resume && !predicted && threads == partition_.threads()) d.rejoin(particles_);
+      else enter_domain(d, barrier);
       bool unpredicted = !predicted;
       bool rebuild_follows = false;
       std::array<double, 3> centre = centre_;  // every thread's the same
@@ -344,7 +345,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
     }
     step_ = reached;
     predicted = true;
-    resumable_ = step_ == last && partition_.threads() > 1 && !repartition_;
+    resumable_ = step_ == last && !repartition_;
   }
   if (lists_stale_) {
     std::vector<int> offsets, neighbors;

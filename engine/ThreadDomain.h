@@ -104,6 +104,10 @@ class ThreadDomain {
   // keeps its state, if `keep`, for the next enter() with the same members
   // or for the next run to go on in it.
   void leave(Particles& p, bool keep);
+  // A team of one that goes on in its domain takes `p` back from leave().
+  void rejoin(Particles& p) {
+    if (whole_) std::swap(particles, p);
+  }
   // Once every domain of the partition's team has stepped for the last
   // time: thread `thread`'s share of `p` back from the domains, only what a
   // rebuild and the other domains' ghosts read (positions, velocities, spins)

@@ -122,6 +122,9 @@ TEST_P(Determinism, SameBitsAdvancedInPieces) {
   const Scene scene = shaken_scene(GetParam());
   const Particles& bed = landed_bed(GetParam());
   constexpr std::int64_t run = 3 * steps;
+  omp_set_num_threads(1);
+  Simulation whole(scene, bed);
+  whole.advance(run);
   for (int threads : {2, 3}) {
     omp_set_num_threads(1);
     Simulation one(scene, bed);
@@ -136,6 +139,7 @@ TEST_P(Determinism, SameBitsAdvancedInPieces) {
                                                                          << pieces.step();
       ASSERT_EQ(one.state().neighbor_centre, pieces.state().neighbor_centre) << "step " << pieces.step();
     }
+    EXPECT_EQ(first_difference(whole.particles(), one.particles()), "");
     EXPECT_GT(one.neighbors().builds(), 64);
     EXPECT_EQ(one.neighbors().builds(), pieces.neighbors().builds()) << threads << " threads first";
     EXPECT_TRUE(one.neighbors().skins() == pieces.neighbors().skins()) << threads << " threads first";
