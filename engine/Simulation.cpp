@@ -223,14 +223,15 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   // its domains.
   const bool resume = resumable_;
   resumable_ = false;
-  bool hold = true;
-  bool predicted = false;  // the run's first step, by its first region
+  // A region ends at the run's last step or for a build on the whole bed:
+  // every region after the first follows one.
+  bool first_region = true;
   const int grains = int(particles_.grain_count);
   grain_radius_max_ = grains ? *std::max_element(particles_.radius.begin(), particles_.radius.begin() + grains) : 0;
   built_reference_.resize(n), built_skins_.resize(n), cut_keys_.resize(n);
   const std::int64_t last = step_ + steps;
   while (step_ < last) {
-    if (!hold) rebuild_neighbors(), hold = true;
+    if (!first_region) rebuild_neighbors();
     const std::int64_t first = step_;
     std::int64_t reached = first;
     TeamBarrier barrier(omp_get_max_threads());
@@ -241,9 +242,9 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       pinning.pin(t, threads);
       ThreadDomain& d = domains_[t];
       // Every thread reads the partition before any cuts it anew.
-      if (resume && !predicted && threads == partition_.threads()) d.rejoin(particles_);
+      if (resume && first_region && threads == partition_.threads()) d.rejoin(particles_);
       else enter_domain(d, barrier);
-      bool unpredicted = !predicted;
+      bool unpredicted = first_region;  // the run's first step, predicted here
       bool rebuild_follows = false;
       std::array<double, 3> centre = centre_;  // every thread's the same
       std::int64_t step = first;
@@ -303,7 +304,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
           const Displacement all = moved(threads, parity);
           if (!neighbors_.holds(all)) {
 #pragma omp master
-            reached = step, hold = false, centre_ = centre;
+            reached = step, centre_ = centre;
             rebuild_follows = true;
             break;
           }
@@ -344,7 +345,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         ThreadDomain::collect_build(domains_, partition_, built_reference_, built_skins_, t);
     }
     step_ = reached;
-    predicted = true;
+    first_region = false;
     resumable_ = step_ == last && !repartition_;
   }
   if (lists_stale_) {
