@@ -18,6 +18,7 @@
 #include "Collision.h"
 #include "Settling.h"
 #include "Simulation.h"
+#include "SpinWait.h"
 
 namespace segsweep::cli {
 
@@ -188,8 +189,7 @@ double core_round_trip_ns() {
 #pragma omp barrier
     const auto start = std::chrono::steady_clock::now();
     for (int k = 0; k < trips; ++k) {
-      for (int spin = 0; turn.load(std::memory_order_acquire) != 2 * k + me; ++spin)
-        if (spin > 4096) std::this_thread::yield();  // the two threads may share a core
+      spin_until([&] { return turn.load(std::memory_order_acquire) == 2 * k + me; });  // may share a core
       turn.store(2 * k + me + 1, std::memory_order_release);
     }
     if (me == 0) seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
