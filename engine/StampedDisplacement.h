@@ -40,6 +40,13 @@ class alignas(64) StampedDisplacement {
     tail_.store(step, std::memory_order_release);
     head_.store(step, std::memory_order_release);
   }
+  // Asks for both lines without waiting: a stamp written by then arrives
+  // while the caller works, and await() finds it in the caller's cache
+  // instead of waiting a transfer between cores for it.
+  void prefetch() const {
+    __builtin_prefetch(this);
+    __builtin_prefetch(reinterpret_cast<const char*>(this) + 64);
+  }
   // Returns once `step` is stamped.
   void await(std::int64_t step) const {
     spin_until([&] {
