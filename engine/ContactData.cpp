@@ -79,23 +79,27 @@ void ContactData::prepare(const Particles& p, ListView list, const ForceParamete
   if (rotation) contact_moment.resize(count);
 }
 
-// Own pairs were laid out in list order of their lower body; the upper body
-// finds its entry for the lower one with a cursor: local order follows the
-// bed's, so the entries it seeks ascend as the lower bodies do.
+// Only a particle that reads ghosts sums by entry (sum_pass), so only its
+// entries are named. Own pairs were laid out in list order of their lower
+// body, from own_begin: the upper body finds a pair's place by counting the
+// lower body's own entries before its own, in a row of a neighbour or two.
 void ContactData::name_own_entries(ListView list) {
   const int n = list.count;
   const int *offsets = list.offsets, *neighbors = list.neighbors;
-  std::vector<int> cursor(offsets, offsets + n);
-  int own = 0;
-  for (int i = 0; i < n; ++i)
-    for (int e = offsets[i]; e < offsets[i + 1]; ++e) {
+  for (int i = 0; i < n; ++i) {
+    if (!reads_ghosts[i]) continue;
+    for (int e = offsets[i], h = own_begin[i]; e < offsets[i + 1]; ++e) {
       const int j = neighbors[e];
-      if (j > i && j < n) {
-        while (neighbors[cursor[j]] != i) ++cursor[j];
-        entry_pair[cursor[j]++] = ~own;
-        entry_pair[e] = own++;
+      if (j >= n) continue;  // a ghost pair, named as it was laid out
+      if (j > i) {
+        entry_pair[e] = h++;
+      } else {
+        int pair = own_begin[j];
+        for (int f = offsets[j]; neighbors[f] != i; ++f) pair += neighbors[f] > j && neighbors[f] < n;
+        entry_pair[e] = ~pair;
       }
     }
+  }
 }
 
 }  // namespace segsweep

@@ -96,8 +96,8 @@ struct ContactData {
   void prepare(const Particles& p, ListView list, const ForceParameters& k, bool rotation);
 
  private:
-  // The list entries of own pairs (those of ghost pairs are named as they
-  // are laid out).
+  // The entries of own pairs in the rows of particles that read ghosts
+  // (those of ghost pairs are named as they are laid out).
   void name_own_entries(ListView list);
 
   int own_pairs_ = 0;
