@@ -82,7 +82,7 @@ void ContactData::prepare(const Particles& p, ListView list, const ForceParamete
 // Only a particle that reads ghosts sums by entry (sum_pass), so only its
 // entries are named. Own pairs were laid out in list order of their lower
 // body, from own_begin: the upper body finds a pair's place by counting the
-// lower body's own entries before its own, in a row of a neighbour or two.
+// own entries before its own in the lower body's row, a few entries long.
 void ContactData::name_own_entries(ListView list) {
   const int n = list.count;
   const int *offsets = list.offsets, *neighbors = list.neighbors;

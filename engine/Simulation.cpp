@@ -292,13 +292,13 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
           }
           d.moved[parity].displacement = displacement(d.particles.position, d.reference, d.weight, 0, own, centre);
           d.publish(parity);
-          // The next step's own contacts, found while the others publish;
-          // lost if the lists must be rebuilt.
           d.moved[parity].stamp(step);
-          // The others' stamps of this step, asked for now, before the
-          // search: 1.9 % more steps a second at 2 threads on the bench.
+          // The others' stamps of this step, asked for before the search:
+          // 1.9 % more steps a second at 2 threads on the bench.
           for (int u = 0; u < threads; ++u)
             if (u != t) domains_[u].moved[parity].prefetch();
+          // The next step's own contacts, found while the others publish;
+          // lost if the lists must be rebuilt.
           find_own_contacts<E>(d.particles, d.force, d.contacts);
           if (timed) busy += Clock::now() - resumed;
           for (int u = 0; u < threads; ++u)
