@@ -19,8 +19,8 @@ void spin_until(Done done) {
   // Longer than a step's waits of a team with a core each; a team with
   // more threads than cores loses at most this much per wait.
   constexpr std::chrono::microseconds patience{10};
-  // Tries between clock reads, each read costing some eighty: a wait that
-  // ends within them reads no clock at all.
+  // Tries between clock reads, each read costing some 25 ns here: a wait
+  // that ends within them reads no clock at all.
   constexpr std::uint64_t tries = 256;
   Clock::time_point give_up{};
   for (std::uint64_t spin = 1; !done(); ++spin) {
