@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "Collision.h"
+#include "CorePinning.h"
 #include "Settling.h"
 #include "Simulation.h"
 #include "SpinWait.h"
@@ -178,23 +179,31 @@ double median(std::vector<double> v) {
 // back: what every barrier and every grain published to the other thread
 // pays. On one socket it is tens of nanoseconds; a virtual machine whose two
 // cores sit on different chiplets pays hundreds, and a second thread on one
-// small bed then gains little.
+// small bed then gains little. The threads are pinned as a job's are, and
+// the figure is the median of batches: unpinned, the two could share a core,
+// and the mean of one long run took in every preemption of either. On the
+// 2-core VM that mean read 92 ns to 2.1 µs within a day; pinned, the median
+// read 338–371 ns in runs alternating with it (it read 356–1534 ns).
 double core_round_trip_ns() {
-  constexpr int trips = 20000;
+  constexpr int batches = 21, trips = 1000;
   alignas(64) std::atomic<int> turn{0};
-  double seconds = 0;
+  std::vector<double> ns(batches);
+  const CorePinning pinning;
 #pragma omp parallel num_threads(2)
   if (omp_get_num_threads() == 2) {
     const int me = omp_get_thread_num();
+    pinning.pin(me, 2);
+    for (int b = 0, k = 0; b < batches; ++b) {
 #pragma omp barrier
-    const auto start = std::chrono::steady_clock::now();
-    for (int k = 0; k < trips; ++k) {
-      spin_until([&] { return turn.load(std::memory_order_acquire) == 2 * k + me; });  // may share a core
-      turn.store(2 * k + me + 1, std::memory_order_release);
+      const auto start = std::chrono::steady_clock::now();
+      for (int end = k + trips; k < end; ++k) {
+        spin_until([&] { return turn.load(std::memory_order_acquire) == 2 * k + me; });
+        turn.store(2 * k + me + 1, std::memory_order_release);
+      }
+      if (me == 0) ns[b] = 1e9 * std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / trips;
     }
-    if (me == 0) seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
-  return 1e9 * seconds / trips;
+  return median(ns);
 }
 
 }  // namespace
