@@ -182,8 +182,8 @@ double median(std::vector<double> v) {
 // small bed then gains little. The threads are pinned as a job's are, and
 // the figure is the median of batches: unpinned, the two could share a core,
 // and the mean of one long run took in every preemption of either. On the
-// 2-core VM that mean read 92 ns to 2.1 µs within a day; pinned, the median
-// read 338–371 ns in runs alternating with it (it read 356–1534 ns).
+// 2-core VM that mean read 92 ns to 2.1 µs within a day, and 356–1534 ns in
+// four runs alternating with four of this median's, which read 338–371 ns.
 double core_round_trip_ns() {
   constexpr int batches = 21, trips = 1000;
   alignas(64) std::atomic<int> turn{0};
