@@ -245,6 +245,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       if (resume && first_region && threads == partition_.threads()) d.rejoin(particles_);
       else enter_domain(d, barrier);
       bool unpredicted = first_region;  // the run's first step, predicted here
+      bool own_found = false;  // the next step's own contacts, by build_in_domains' caller
       bool rebuild_follows = false;
       std::array<double, 3> centre = centre_;  // every thread's the same
       std::int64_t step = first;
@@ -257,10 +258,11 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
                                           d.angular_acceleration.z.data()};
         // The first step's ghosts came with the domain, or come once it is
         // predicted here.
-        if (!unpredicted) {
+        if (!unpredicted && !own_found) {
           find_own_contacts<E>(d.particles, d.force, d.contacts);
           compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
         }
+        own_found = false;
         // One step in eight is timed, from the end of a step's wait to the
         // start of the next: its two clock reads cost about 1 % of a step.
         using Clock = std::chrono::steady_clock;
@@ -338,6 +340,16 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         barrier.wait(t, threads);
         if (!build_in_domains_) break;
         build_in_domains(d, barrier, cut_in_domains_);
+        // A domain through with its lists finds its own contacts while the
+        // others finish theirs (they read nothing of the others'), instead
+        // of waiting. With the slab copied in runs, two threads ran 0.5–2.2 %
+        // more steps a second (medians of four sets of 10–12 alternating
+        // runs, two builds of the same code: their layouts differ by 1 %).
+        find_own_contacts<E>(d.particles, d.force, d.contacts);
+        compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
+        own_found = true;
+        barrier.wait(t, threads);
+        d.connect(domains_, partition_);
         centre = {};
       }
       // A domain cut anew takes all its state from the shared arrays; one
@@ -360,9 +372,9 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   }
 }
 
-// The stages of ThreadDomain's build, a barrier after each: every domain
-// reads what the others wrote in the stage before; first those of its cut,
-// if `cut`.
+// The stages of ThreadDomain's build, a barrier between each two: every
+// domain reads what the others wrote in the stage before; first those of its
+// cut, if `cut`. The caller waits once more, then connects the domain.
 void Simulation::build_in_domains(ThreadDomain& domain, TeamBarrier& barrier, bool cut) {
   const int t = omp_get_thread_num(), threads = omp_get_num_threads();
   const int grains = int(particles_.grain_count);
@@ -388,8 +400,6 @@ void Simulation::build_in_domains(ThreadDomain& domain, TeamBarrier& barrier, bo
     neighbors_.note_build();
     lists_stale_ = true;
   }
-  barrier.wait(t, threads);
-  domain.connect(domains_, partition_);
 }
 
 void Simulation::advance(std::int64_t steps) {
