@@ -245,7 +245,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       if (resume && first_region && threads == partition_.threads()) d.rejoin(particles_);
       else enter_domain(d, barrier);
       bool unpredicted = first_region;  // the run's first step, predicted here
-      bool own_found = false;  // the next step's own contacts, by build_in_domains' caller
+      bool own_found = false;  // the next step's own contacts, found after a build in the domains
       bool rebuild_follows = false;
       std::array<double, 3> centre = centre_;  // every thread's the same
       std::int64_t step = first;
