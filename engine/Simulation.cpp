@@ -245,7 +245,6 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       if (resume && first_region && threads == partition_.threads()) d.rejoin(particles_);
       else enter_domain(d, barrier);
       bool unpredicted = first_region;  // the run's first step, predicted here
-      bool own_found = false;  // the next step's own contacts, found after a build in the domains
       bool rebuild_follows = false;
       std::array<double, 3> centre = centre_;  // every thread's the same
       std::int64_t step = first;
@@ -257,12 +256,12 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         const double* const angular[3] = {d.angular_acceleration.x.data(), d.angular_acceleration.y.data(),
                                           d.angular_acceleration.z.data()};
         // The first step's ghosts came with the domain, or come once it is
-        // predicted here.
-        if (!unpredicted && !own_found) {
+        // predicted here. After a build in the domains (a later step) its own
+        // contacts are found already.
+        if (!unpredicted && step == first) {
           find_own_contacts<E>(d.particles, d.force, d.contacts);
           compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
         }
-        own_found = false;
         // One step in eight is timed, from the end of a step's wait to the
         // start of the next: its two clock reads cost about 1 % of a step.
         using Clock = std::chrono::steady_clock;
@@ -347,7 +346,6 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         // runs, two builds of the same code: their layouts differ by 1 %).
         find_own_contacts<E>(d.particles, d.force, d.contacts);
         compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
-        own_found = true;
         barrier.wait(t, threads);
         d.connect(domains_, partition_);
         centre = {};
