@@ -10,10 +10,11 @@
 // particles over its busy time; with a fixed cost per step besides the
 // particles' the speeds are off, but the only fixed point is still equal busy
 // times. It moves half way at a time, so that one noisy region does not swing
-// it, and the cut follows only once a boundary would move by 5 % of the bed,
-// at the next build, where the domains trade the particles that change
-// slabs (ThreadDomain::take_slab). Moving it at 2 % ran no faster on a
-// thousand grains (four alternating rounds of the bench's 20 000 steps).
+// it, and the cut follows once a boundary would move by 5 % of the bed, at
+// the next build, where the domains trade the particles that change slabs
+// (ThreadDomain::take_slab), or at the next cut due anyway. Moving it at 2 %
+// ran no faster on a thousand grains (four alternating rounds of the
+// bench's 20 000 steps).
 
 #include <algorithm>
 #include <cmath>
@@ -39,8 +40,12 @@ class BlockBalance {
     cost_[thread] = particles > 0 && busy > 0 ? busy / particles : 0.0;
   }
   // By one thread, once every thread has recorded; `n` particles. Whether
-  // the cut moved.
-  bool rebalance(int n, int threads) {
+  // the cut moved. A bed about to be cut anyway (`cutting`) is cut by the
+  // estimate, however little it moved: that costs nothing more, and on the
+  // bench's shaken bed, whose lower slab costs up to a third more a
+  // particle, the cut otherwise stayed 1–2 % of the bed off the estimate
+  // for thousands of steps.
+  bool rebalance(int n, int threads, bool cutting) {
     if (threads < 2 || threads > int(cost_.size())) return false;
     if (std::any_of(cost_.begin(), cost_.begin() + threads, [](double c) { return c <= 0; })) return false;
     if (int(estimate_.size()) != threads) estimate_.assign(threads, 1.0 / threads), cut_ = estimate_;
@@ -56,6 +61,10 @@ class BlockBalance {
       else above += s;
     }
     for (double& s : estimate_) s = s < floor ? floor : s * spare / above;
+    if (cutting) {
+      cut_ = estimate_;
+      return true;
+    }
     for (int t = 1; t < threads; ++t)
       if (std::abs(edge(estimate_, n, t, threads) - edge(cut_, n, t, threads)) > n / 20) {
         cut_ = estimate_;

@@ -14,7 +14,7 @@ namespace {
 constexpr int n = 1000;
 
 // One region's measurement: thread t took seconds_per_particle[t] a particle.
-void measure(BlockBalance& balance, const std::vector<double>& seconds_per_particle) {
+void measure(BlockBalance& balance, const std::vector<double>& seconds_per_particle, bool cutting = false) {
   const int threads = int(seconds_per_particle.size());
   balance.open(threads);
   for (int t = 0; t < threads; ++t) {
@@ -22,7 +22,7 @@ void measure(BlockBalance& balance, const std::vector<double>& seconds_per_parti
     balance.block(n, t, threads, begin, end);
     balance.record(t, seconds_per_particle[t] * (end - begin), end - begin);
   }
-  balance.rebalance(n, threads);
+  balance.rebalance(n, threads, cutting);
 }
 
 std::vector<int> sizes(const BlockBalance& balance, int threads) {
@@ -69,6 +69,17 @@ TEST(BlockBalance, SmallDifferencesKeepTheCut) {
   // 25 % apart it drifts toward 55.6 %, past 5 %, and the cut follows.
   for (int region = 0; region < 20; ++region) measure(balance, {1e-9, 1.25e-9});
   EXPECT_GT(sizes(balance, 2)[0], 550);
+}
+
+// A cut due anyway (every few builds) takes the estimate however little it
+// moved: after speeds 10 % apart, half way from 50 % toward 52.4 %.
+TEST(BlockBalance, CutDueAnywayTakesTheEstimate) {
+  BlockBalance balance;
+  measure(balance, {1e-9, 1.1e-9});
+  EXPECT_EQ(sizes(balance, 2), (std::vector<int>{500, 500}));
+  measure(balance, {1e-9, 1.1e-9}, true);
+  const double estimate = 0.5 + 0.75 * (1 / 2.1 * 1.1 - 0.5);  // two half-way moves
+  EXPECT_NEAR(sizes(balance, 2)[0], n * estimate, 1);
 }
 
 TEST(BlockBalance, ThreadThatTimedNothingLeavesTheCut) {
