@@ -246,6 +246,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
       else enter_domain(d, barrier);
       bool unpredicted = first_region;  // the run's first step, predicted here
       bool rebuild_follows = false;
+      bool unconnected = false;  // built in the domains: connect() once the others are through
       std::array<double, 3> centre = centre_;  // every thread's the same
       std::int64_t step = first;
       for (;;) {  // from one neighbour build to the next
@@ -304,6 +305,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
           if (timed) busy += Clock::now() - resumed;
           for (int u = 0; u < threads; ++u)
             if (u != t) domains_[u].moved[parity].await(step);
+          if (unconnected) d.connect(domains_, partition_), unconnected = false;
           timed = threads > 1 && (step & 7) == 0;
           if (timed) resumed = Clock::now();
           const Displacement all = moved(threads, parity);
@@ -325,6 +327,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         // (along the axis that is best by then).
         balance_.record(t, std::chrono::duration<double>(busy).count(), own);
         barrier.wait(t, threads);
+        if (unconnected) d.connect(domains_, partition_), unconnected = false;
 #pragma omp master
         {
           builds_since_axis_ += rebuild_follows, builds_since_cut_ += rebuild_follows;
@@ -340,15 +343,13 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         barrier.wait(t, threads);
         if (!build_in_domains_) break;
         build_in_domains(d, barrier, cut_in_domains_);
-        // A domain through with its lists finds its own contacts while the
-        // others finish theirs (they read nothing of the others'), instead
-        // of waiting. With the slab copied in runs, two threads ran 0.5–2.2 %
-        // more steps a second (medians of four sets of 10–12 alternating
-        // runs, two builds of the same code: their layouts differ by 1 %).
+        // A domain through with its lists steps on, instead of waiting for
+        // the others': its first step's ghosts came with the lists, and the
+        // others' stamp of that step says their lists are built, so it
+        // connects to their outboxes then, or at the region's end.
         find_own_contacts<E>(d.particles, d.force, d.contacts);
         compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
-        barrier.wait(t, threads);
-        d.connect(domains_, partition_);
+        unconnected = true;
         centre = {};
       }
       // A domain cut anew takes all its state from the shared arrays; one
@@ -373,7 +374,8 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
 
 // The stages of ThreadDomain's build, a barrier between each two: every
 // domain reads what the others wrote in the stage before; first those of its
-// cut, if `cut`. The caller waits once more, then connects the domain.
+// cut, if `cut`. The caller connects the domain once the others' stamps
+// of the next step, or the region's end, say their lists are built.
 void Simulation::build_in_domains(ThreadDomain& domain, TeamBarrier& barrier, bool cut) {
   const int t = omp_get_thread_num(), threads = omp_get_num_threads();
   const int grains = int(particles_.grain_count);
