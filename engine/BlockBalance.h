@@ -61,16 +61,11 @@ class BlockBalance {
       else above += s;
     }
     for (double& s : estimate_) s = s < floor ? floor : s * spare / above;
-    if (cutting) {
-      cut_ = estimate_;
-      return true;
-    }
+    bool moved = cutting;
     for (int t = 1; t < threads; ++t)
-      if (std::abs(edge(estimate_, n, t, threads) - edge(cut_, n, t, threads)) > n / 20) {
-        cut_ = estimate_;
-        return true;
-      }
-    return false;
+      moved = moved || std::abs(edge(estimate_, n, t, threads) - edge(cut_, n, t, threads)) > n / 20;
+    if (moved) cut_ = estimate_;
+    return moved;
   }
 
  private:

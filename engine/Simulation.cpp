@@ -331,11 +331,12 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
 #pragma omp master
         {
           builds_since_axis_ += rebuild_follows, builds_since_cut_ += rebuild_follows;
-          const bool cut_anyway = builds_since_cut_ >= builds_per_cut || builds_since_axis_ >= builds_per_axis;
+          const bool axis_due = builds_since_axis_ >= builds_per_axis;
+          const bool cut_anyway = builds_since_cut_ >= builds_per_cut || axis_due;
           const bool cut_due = balance_.rebalance(n, threads, cut_anyway) || cut_anyway;
           const bool in_domains =
               rebuild_follows && threads > 1 && !(effects_.periodic_sides && partition_.axis() < 2);
-          repartition_ = (cut_due && !in_domains) || builds_since_axis_ >= builds_per_axis;
+          repartition_ = (cut_due && !in_domains) || axis_due;
           build_in_domains_ = in_domains && !repartition_;
           cut_in_domains_ = build_in_domains_ && cut_due;
           if (cut_in_domains_) builds_since_cut_ = 0;
