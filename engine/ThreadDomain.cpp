@@ -225,16 +225,20 @@ void ThreadDomain::measure_speeds(const std::vector<ThreadDomain>& team, int gra
 // rows on the paper's bed), and its rows would mostly be listed only with
 // one another: the grains are bounded along the axis, each intruder in a box.
 bool ThreadDomain::may_reach(const double* position, double reach) const {
-  // A member grain reaches R_max + s/2 at most (NeighborList::skin_of); the
-  // base skin more is far beyond any rounding of either test.
-  const double x = position[axis_], far = reach + (radius_max_ + 0.5 * skin_) + skin_;
+  // A member grain reaches R_max + s/2 at most (NeighborList::skin_of). A
+  // thousandth of the base skin more (a quarter of a micrometre on the
+  // paper's bed) is far beyond any rounding of either test, about 1e-16 of
+  // a coordinate; a whole skin more took 1.3 % off two threads' speed in
+  // halo rows that no member lists.
+  const double margin = 1e-3 * skin_;
+  const double x = position[axis_], far = reach + (radius_max_ + 0.5 * skin_) + margin;
   if (x > low_ - far && x < high_ + far) return true;
   for (const auto& intruder : intruders_) {
     bool near = true;
     for (int a = 0; a < 3; ++a) {
       const double separation = position[a] - intruder[a];
       const double apart = side_ > 0 && a < 2 ? minimum_image(separation, side_) : separation;
-      near = near && std::abs(apart) < reach + intruder[3] + skin_;
+      near = near && std::abs(apart) < reach + intruder[3] + margin;
     }
     if (near) return true;
   }
