@@ -4,6 +4,7 @@ add_library(segsweep_engine
   ContactData.cpp
   DomainPartition.cpp
   HealthCheck.cpp
+  Lanes.cpp
   NeighborList.cpp
   Observables.cpp
   Particles.cpp

@@ -66,8 +66,10 @@ void ContactData::prepare(const Particles& p, ListView list, const ForceParamete
   if (ghosts()) name_own_entries(list);
   incoming.resize(lower), incoming_count.resize(n);
   contact_pair.resize(count), contacts_before.assign(count + 1, 0);
-  touching.resize(p.size());
-  floor_particle.resize(n), lateral_particle.resize(n), floor_touching.resize(n), lateral_touching.resize(n);
+  // Room for a store of sixteen lanes past the last (sum_pass).
+  touching.resize(p.size() + 16);
+  floor_particle.resize(n + 16), lateral_particle.resize(n + 16);
+  floor_touching.resize(n), lateral_touching.resize(n);
   floor_flag.resize(n), lateral_flag.resize(n);
   // Written each step before they are read: grown, never cleared.
   auto room = [n](Vec3Array& a) {

@@ -23,6 +23,7 @@
 #include "ContactLaw.h"
 #include "Effects.h"
 #include "HotLoop.h"
+#include "Lanes.h"
 #include "Particles.h"
 #include "Scene.h"
 #include "WallMotion.h"
@@ -107,6 +108,36 @@ struct ContactData {
 namespace detail {
 
 using contact::Vec3;
+
+#if SEGSWEEP_LANES
+// sum_pass's three compactions, sixteen particles at a time (Lanes.h): the
+// scalar loop was about a twentieth of a step. `busy` may be `flagged`
+// itself: a store at count <= i overwrites only flags already read. Each
+// output has room for 16 more than n.
+SEGSWEEP_LANES_TARGET inline int compact_in_lanes(const int* flagged, const int* floor_flag, const int* lateral_flag,
+                                                  int n, int* busy, int* floor_particle, int* lateral_particle,
+                                                  int& floor_count, int& lateral_count) {
+  const __m512i all = _mm512_set1_epi32(-1), sixteen = _mm512_set1_epi32(16);
+  __m512i index = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  int count = 0;
+  floor_count = 0, lateral_count = 0;
+  for (int i = 0; i < n; i += 16, index = _mm512_add_epi32(index, sixteen)) {
+    const int left = n - i;
+    const __mmask16 valid = left >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << left) - 1);
+    // No lambda: it would not take the function's target.
+    const __mmask16 touching = _mm512_mask_test_epi32_mask(valid, _mm512_maskz_loadu_epi32(valid, flagged + i), all);
+    const __mmask16 floor = _mm512_mask_test_epi32_mask(valid, _mm512_maskz_loadu_epi32(valid, floor_flag + i), all);
+    const __mmask16 lateral =
+        _mm512_mask_test_epi32_mask(valid, _mm512_maskz_loadu_epi32(valid, lateral_flag + i), all);
+    _mm512_storeu_si512(busy + count, _mm512_maskz_compress_epi32(touching, index));
+    _mm512_storeu_si512(floor_particle + floor_count, _mm512_maskz_compress_epi32(floor, index));
+    _mm512_storeu_si512(lateral_particle + lateral_count, _mm512_maskz_compress_epi32(lateral, index));
+    count += __builtin_popcount(touching);
+    floor_count += __builtin_popcount(floor), lateral_count += __builtin_popcount(lateral);
+  }
+  return count;
+}
+#endif
 
 // One contact's force on body i and n × S, on plain components so that the
 // SIMD loops over grain and wall contacts share one formula (the vectoriser
@@ -331,11 +362,17 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
   int* const busy = flagged;  // compacted in place: busy[b] is written after flagged[b] is read
   int *__restrict floor_particle = data.floor_particle.data(), *__restrict lateral_particle = data.lateral_particle.data();
   int count = 0, floor_count = 0, lateral_count = 0;
-  for (int i = 0; i < n; ++i) {
-    const int touching = flagged[i];
-    busy[count] = i, floor_particle[floor_count] = i, lateral_particle[lateral_count] = i;
-    count += touching, floor_count += floor_flag[i], lateral_count += lateral_flag[i];
-  }
+#if SEGSWEEP_LANES
+  if (lanes::on)
+    count = compact_in_lanes(flagged, floor_flag, lateral_flag, n, busy, floor_particle, lateral_particle, floor_count,
+                             lateral_count);
+  else
+#endif
+    for (int i = 0; i < n; ++i) {
+      const int touching = flagged[i];
+      busy[count] = i, floor_particle[floor_count] = i, lateral_particle[lateral_count] = i;
+      count += touching, floor_count += floor_flag[i], lateral_count += lateral_flag[i];
+    }
   wall_forces<false, true, Rotation>(p, k, wall, floor_particle, floor_count, data.floor_force, data.floor_moment,
                                      data.floor_touching.data());
   if constexpr (LateralWall)

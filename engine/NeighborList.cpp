@@ -1,6 +1,7 @@
 #include "NeighborList.h"
 
 #include "EntryRows.h"
+#include "Lanes.h"
 #include "PeriodicImage.h"
 
 #include <omp.h>
@@ -12,11 +13,6 @@
 #include <numeric>
 #include <stdexcept>
 #include <string>
-
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#include <immintrin.h>
-#define SEGSWEEP_SCAN_LANES 1
-#endif
 
 namespace segsweep {
 
@@ -93,20 +89,12 @@ namespace {
 // the speeds ranked.
 constexpr double velocity_unit = 1 << 20;
 
-#if SEGSWEEP_SCAN_LANES
-// A grain's candidates, tested eight at a time where the CPU has AVX-512:
-// GCC leaves the test's compaction out of SIMD lanes, and the scan took
-// 108 k ticks of a build on the paper's bed against 162 k one at a time
-// (medians). The lanes do the scalar test's operations in its order, so both
-// list the same pairs.
-bool cpu_has_lanes() {
-  __builtin_cpu_init();  // may run before the CPU model is set up
-  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl");
-}
-bool lanes_in_use = cpu_has_lanes();
+#if SEGSWEEP_LANES
+// A grain's candidates, tested eight at a time (Lanes.h): the scan took 108 k
+// ticks of a build on the paper's bed against 162 k one at a time (medians).
 
 // minimum_image (PeriodicImage.h), in lanes.
-[[gnu::target("avx512f,avx512vl")]] inline __m512d nearest_image(__m512d d, double side) {
+SEGSWEEP_LANES_TARGET inline __m512d nearest_image(__m512d d, double side) {
   const __m512d one = _mm512_set1_pd(1.0), length = _mm512_set1_pd(side);
   const __m512d above = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(d, _mm512_set1_pd(0.5 * side), _CMP_GT_OQ), one);
   const __m512d below = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(d, _mm512_set1_pd(-(0.5 * side)), _CMP_LT_OQ), one);
@@ -116,23 +104,23 @@ bool lanes_in_use = cpu_has_lanes();
 // Of candidates from..to (coordinates, reaches and grains in cell order),
 // those within reach of the home grain's (hx, hy, hz, hr), appended to `out`
 // in order; `out` has room for 8 more than the candidates.
-[[gnu::target("avx512f,avx512vl")]] inline int close_in_range(const double* x, const double* y, const double* z,
+SEGSWEEP_LANES_TARGET inline int close_in_range(const double* x, const double* y, const double* z,
                                                              const double* reach, const int* items, int from,
                                                              int to, __m512d hx, __m512d hy, __m512d hz,
                                                              __m512d hr, double side, int* out) {
   int count = 0;
   for (int m = from; m < to; m += 8) {
     const int left = to - m;
-    const __mmask8 lanes = left >= 8 ? __mmask8(0xFF) : __mmask8((1u << left) - 1);
-    __m512d dx = _mm512_sub_pd(hx, _mm512_maskz_loadu_pd(lanes, x + m));
-    __m512d dy = _mm512_sub_pd(hy, _mm512_maskz_loadu_pd(lanes, y + m));
+    const __mmask8 valid = left >= 8 ? __mmask8(0xFF) : __mmask8((1u << left) - 1);
+    __m512d dx = _mm512_sub_pd(hx, _mm512_maskz_loadu_pd(valid, x + m));
+    __m512d dy = _mm512_sub_pd(hy, _mm512_maskz_loadu_pd(valid, y + m));
     if (side > 0) dx = nearest_image(dx, side), dy = nearest_image(dy, side);
-    const __m512d dz = _mm512_sub_pd(hz, _mm512_maskz_loadu_pd(lanes, z + m));
-    const __m512d cut = _mm512_add_pd(hr, _mm512_maskz_loadu_pd(lanes, reach + m));
+    const __m512d dz = _mm512_sub_pd(hz, _mm512_maskz_loadu_pd(valid, z + m));
+    const __m512d cut = _mm512_add_pd(hr, _mm512_maskz_loadu_pd(valid, reach + m));
     const __m512d d2 =
         _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
-    const __mmask8 close = _mm512_mask_cmp_pd_mask(lanes, d2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
-    const __m256i ids = _mm256_maskz_loadu_epi32(lanes, items + m);
+    const __mmask8 close = _mm512_mask_cmp_pd_mask(valid, d2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
+    const __m256i ids = _mm256_maskz_loadu_epi32(valid, items + m);
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + count), _mm256_maskz_compress_epi32(close, ids));
     count += __builtin_popcount(close);
   }
@@ -141,7 +129,7 @@ bool lanes_in_use = cpu_has_lanes();
 
 // Home grain k's partners among its own cell's later grains (to tail_end)
 // and in the runs from first_run on, as scan_block's scalar test finds them.
-[[gnu::target("avx512f,avx512vl")]] int close_in_lanes(const double* x, const double* y, const double* z,
+SEGSWEEP_LANES_TARGET int close_in_lanes(const double* x, const double* y, const double* z,
                                                        const double* reach, const int* items, int k, int tail_end,
                                                        const int* run_from, const int* run_to, int first_run,
                                                        int runs, double side, int* out) {
@@ -155,14 +143,6 @@ bool lanes_in_use = cpu_has_lanes();
 #endif
 
 }  // namespace
-
-bool NeighborList::scan_in_lanes(bool wanted) {
-#if SEGSWEEP_SCAN_LANES
-  return lanes_in_use = wanted && cpu_has_lanes();
-#else
-  return false;
-#endif
-}
 
 void NeighborList::add_velocities(const Vec3Array& v, int begin, int end, VelocitySum& sum) {
   // Bounded, so that a million grains cannot overflow, and a NaN adds
@@ -409,8 +389,8 @@ void NeighborList::scan_block(const Grid& grid, int t, int threads) {
           count += dx * dx + dy * dy + dz * dz < cut * cut;
         }
       };
-#if SEGSWEEP_SCAN_LANES
-      if (lanes_in_use) {
+#if SEGSWEEP_LANES
+      if (lanes::on) {
         count = close_in_lanes(x, y, z, reach, cell_items_.data(), k, tail_end, run_from, run_to, merged, runs,
                                grid.side, out);
       } else

@@ -99,11 +99,6 @@ class NeighborList {
   // The skin of a grain of radius `radius` with squared relative speed
   // `speed2`, the largest grain's radius being `radius_max`.
   double skin_of(double speed2, double next2, double radius, double radius_max) const;
-  // A build tests a grain's candidates eight at a time, in AVX-512 lanes,
-  // where the CPU has them, else one at a time: the same pairs either way.
-  // Asks for lanes or not, for every list built after, and returns whether
-  // they are used (tests build both ways).
-  static bool scan_in_lanes(bool wanted);
   // Every particle's skin s: the base skin.
   AlignedArray<double> base_skins(std::size_t count) const { return AlignedArray<double>(count, skin_); }
   double base_skin() const { return skin_; }

@@ -11,6 +11,7 @@
 #include <set>
 #include <string>
 
+#include "Lanes.h"
 #include "NeighborList.h"
 #include "PeriodicImage.h"
 #include "Random.h"
@@ -252,6 +253,27 @@ TEST_P(Determinism, ResumedEveryFewStepsKeepsTheRebuildSchedule) {
   EXPECT_EQ(first_difference(whole.particles(), state.particles), "");
 }
 
+// The hand-written SIMD lanes (Lanes.h: the neighbour scan, the sum pass's
+// compactions) do what the scalar loops do: without them, on one thread and
+// on two (lists built in the domains), the bits and lists are those of one
+// thread with them.
+TEST_P(Determinism, SameBitsWithAndWithoutHandWrittenLanes) {
+  if (!lanes::use(true)) GTEST_SKIP() << "this CPU has no AVX-512: only the scalar loops run";
+  const Scene scene = shaken_scene(GetParam());
+  const Particles& bed = landed_bed(GetParam());
+  const Simulation with = uninterrupted(scene, bed);
+  EXPECT_GT(with.neighbors().builds(), 2);
+  lanes::use(false);
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    Simulation without(scene, bed);
+    without.advance(steps);
+    EXPECT_EQ(first_difference(with.particles(), without.particles()), "") << threads << " threads";
+    EXPECT_TRUE(with.neighbors().neighbors() == without.neighbors().neighbors()) << threads << " threads";
+  }
+  lanes::use(true);
+}
+
 INSTANTIATE_TEST_SUITE_P(Beds, Determinism,
                          ::testing::Values(Case{"cylinder_gear", ContainerKind::cylinder, IntegratorKind::gear},
                                            Case{"periodic_verlet", ContainerKind::periodic_box,
@@ -289,13 +311,13 @@ TEST_F(NeighborLists, TrajectoryDoesNotDependOnTheSkin) {
 // eight at a time in SIMD lanes where the CPU has them.
 TEST_F(NeighborLists, ListEveryPairWithinReachOnceInAscendingOrder) {
   const double skin = 2.5e-4, radius_max = 1e-3;
-  for (const bool lanes : {false, true}) {
-    if (NeighborList::scan_in_lanes(lanes) != lanes) continue;  // a CPU without them
+  for (const bool in_lanes : {false, true}) {
+    if (lanes::use(in_lanes) != in_lanes) continue;  // a CPU without them
     for (const double cells_across : {3.0, 5.0}) {
       for (const bool periodic : {true, false}) {
         for (const bool varied : {false, true}) {
           SCOPED_TRACE(std::to_string(cells_across) + " cells across, periodic " + std::to_string(periodic) +
-                       ", varied skins " + std::to_string(varied) + ", lanes " + std::to_string(lanes));
+                       ", varied skins " + std::to_string(varied) + ", lanes " + std::to_string(in_lanes));
           const double side = cells_across * (2 * radius_max + skin);
           Random random(17);
           Particles p;
@@ -341,7 +363,7 @@ TEST_F(NeighborLists, ListEveryPairWithinReachOnceInAscendingOrder) {
       }
     }
   }
-  NeighborList::scan_in_lanes(true);
+  lanes::use(true);
 }
 
 // No gravity, no walls, no shaking: grains in free flight.
