@@ -90,9 +90,6 @@ namespace {
 constexpr double velocity_unit = 1 << 20;
 
 #if SEGSWEEP_LANES
-// A grain's candidates, tested eight at a time (Lanes.h): the scan took 108 k
-// ticks of a build on the paper's bed against 162 k one at a time (medians).
-
 // minimum_image (PeriodicImage.h), in lanes.
 SEGSWEEP_LANES_TARGET inline __m512d nearest_image(__m512d d, double side) {
   const __m512d one = _mm512_set1_pd(1.0), length = _mm512_set1_pd(side);
@@ -104,10 +101,9 @@ SEGSWEEP_LANES_TARGET inline __m512d nearest_image(__m512d d, double side) {
 // Of candidates from..to (coordinates, reaches and grains in cell order),
 // those within reach of the home grain's (hx, hy, hz, hr), appended to `out`
 // in order; `out` has room for 8 more than the candidates.
-SEGSWEEP_LANES_TARGET inline int close_in_range(const double* x, const double* y, const double* z,
-                                                             const double* reach, const int* items, int from,
-                                                             int to, __m512d hx, __m512d hy, __m512d hz,
-                                                             __m512d hr, double side, int* out) {
+SEGSWEEP_LANES_TARGET inline int close_in_range(const double* x, const double* y, const double* z, const double* reach,
+                                                const int* items, int from, int to, __m512d hx, __m512d hy,
+                                                __m512d hz, __m512d hr, double side, int* out) {
   int count = 0;
   for (int m = from; m < to; m += 8) {
     const int left = to - m;
@@ -128,11 +124,13 @@ SEGSWEEP_LANES_TARGET inline int close_in_range(const double* x, const double* y
 }
 
 // Home grain k's partners among its own cell's later grains (to tail_end)
-// and in the runs from first_run on, as scan_block's scalar test finds them.
-SEGSWEEP_LANES_TARGET int close_in_lanes(const double* x, const double* y, const double* z,
-                                                       const double* reach, const int* items, int k, int tail_end,
-                                                       const int* run_from, const int* run_to, int first_run,
-                                                       int runs, double side, int* out) {
+// and in the runs from first_run on, as scan_block's scalar test finds them,
+// eight candidates at a time (Lanes.h): a build's scan on the paper's bed
+// took 108 k cycle-counter ticks against 162 k (medians). One call a grain:
+// a call a run took 121 k, a call a home cell 112 k.
+SEGSWEEP_LANES_TARGET int close_in_lanes(const double* x, const double* y, const double* z, const double* reach,
+                                         const int* items, int k, int tail_end, const int* run_from,
+                                         const int* run_to, int first_run, int runs, double side, int* out) {
   const __m512d hx = _mm512_set1_pd(x[k]), hy = _mm512_set1_pd(y[k]), hz = _mm512_set1_pd(z[k]);
   const __m512d hr = _mm512_set1_pd(reach[k]);
   int count = close_in_range(x, y, z, reach, items, k + 1, tail_end, hx, hy, hz, hr, side, out);

@@ -309,59 +309,61 @@ TEST_F(NeighborLists, TrajectoryDoesNotDependOnTheSkin) {
 // box; every skin the base one, or each grain's anywhere in the room its cell
 // leaves it (NeighborList::skins_for); candidates tested one at a time, and
 // eight at a time in SIMD lanes where the CPU has them.
-TEST_F(NeighborLists, ListEveryPairWithinReachOnceInAscendingOrder) {
+void expect_every_pair_listed(double cells_across, bool periodic, bool varied) {
   const double skin = 2.5e-4, radius_max = 1e-3;
+  const double side = cells_across * (2 * radius_max + skin);
+  Random random(17);
+  Particles p;
+  for (int k = 0; k < int(45 * cells_across * cells_across); ++k)  // the same density in each box
+    p.add(random.uniform(0.5e-3, radius_max), 2500, random.uniform(-side / 2, side / 2),
+          random.uniform(-side / 2, side / 2), random.uniform(0, 0.027));
+  p.grain_count = p.size();
+  p.add(2.5e-3, 2500, 0, 0, side);
+  p.radius[0] = radius_max;  // the largest grain the room is measured from
+  NeighborList list(skin, periodic ? side : 0.0);
+  AlignedArray<double> skins = list.base_skins(p.size());
+  if (varied)  // a third of the grains take all their room (a box three cells across must still hold three)
+    for (std::size_t i = 0; i < p.grain_count; ++i)
+      skins[i] += (i % 3 ? random.uniform() : 1.0) * 2 * (radius_max - p.radius[i]);
+  list.build(p, p.position, skins);
+
+  const int n = int(p.size());
+  std::vector<std::vector<int>> expected(n);
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j) {
+      double dx = p.position.x[i] - p.position.x[j], dy = p.position.y[i] - p.position.y[j];
+      if (periodic) dx = minimum_image(dx, side), dy = minimum_image(dy, side);
+      const double dz = p.position.z[i] - p.position.z[j];
+      const double reach = (p.radius[i] + 0.5 * skins[i]) + (p.radius[j] + 0.5 * skins[j]);
+      if (dx * dx + dy * dy + dz * dz < reach * reach) expected[i].push_back(j), expected[j].push_back(i);
+    }
+  for (auto& neighbours : expected) std::sort(neighbours.begin(), neighbours.end());
+
+  std::set<std::pair<int, int>> listed;
+  for (int i = 0; i < n; ++i)
+    for (int e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e)
+      EXPECT_TRUE(listed.insert(std::minmax(i, list.partners()[e])).second) << i << " " << list.partners()[e];
+  std::size_t expected_pairs = 0;
+  for (int i = 0; i < n; ++i) {
+    const std::vector<int> full(list.neighbors().begin() + list.neighbor_offsets()[i],
+                                list.neighbors().begin() + list.neighbor_offsets()[i + 1]);
+    EXPECT_EQ(full, expected[i]) << "particle " << i;
+    expected_pairs += expected[i].size();
+  }
+  EXPECT_EQ(2 * listed.size(), expected_pairs);
+  EXPECT_GT(expected_pairs, std::size_t(4 * n));  // a dense enough scatter to test anything
+}
+
+TEST_F(NeighborLists, ListEveryPairWithinReachOnceInAscendingOrder) {
   for (const bool in_lanes : {false, true}) {
     if (lanes::use(in_lanes) != in_lanes) continue;  // a CPU without them
-    for (const double cells_across : {3.0, 5.0}) {
-      for (const bool periodic : {true, false}) {
+    for (const double cells_across : {3.0, 5.0})
+      for (const bool periodic : {true, false})
         for (const bool varied : {false, true}) {
           SCOPED_TRACE(std::to_string(cells_across) + " cells across, periodic " + std::to_string(periodic) +
                        ", varied skins " + std::to_string(varied) + ", lanes " + std::to_string(in_lanes));
-          const double side = cells_across * (2 * radius_max + skin);
-          Random random(17);
-          Particles p;
-          for (int k = 0; k < int(45 * cells_across * cells_across); ++k)  // the same density in each box
-            p.add(random.uniform(0.5e-3, radius_max), 2500, random.uniform(-side / 2, side / 2),
-                  random.uniform(-side / 2, side / 2), random.uniform(0, 0.027));
-          p.grain_count = p.size();
-          p.add(2.5e-3, 2500, 0, 0, side);
-          p.radius[0] = radius_max;  // the largest grain the room is measured from
-          NeighborList list(skin, periodic ? side : 0.0);
-          AlignedArray<double> skins = list.base_skins(p.size());
-          if (varied)  // a third of the grains take all their room (a box three cells across must still hold three)
-            for (std::size_t i = 0; i < p.grain_count; ++i)
-              skins[i] += (i % 3 ? random.uniform() : 1.0) * 2 * (radius_max - p.radius[i]);
-          list.build(p, p.position, skins);
-
-          const int n = int(p.size());
-          std::vector<std::vector<int>> expected(n);
-          for (int i = 0; i < n; ++i)
-            for (int j = i + 1; j < n; ++j) {
-              double dx = p.position.x[i] - p.position.x[j], dy = p.position.y[i] - p.position.y[j];
-              if (periodic) dx = minimum_image(dx, side), dy = minimum_image(dy, side);
-              const double dz = p.position.z[i] - p.position.z[j];
-              const double reach = (p.radius[i] + 0.5 * skins[i]) + (p.radius[j] + 0.5 * skins[j]);
-              if (dx * dx + dy * dy + dz * dz < reach * reach) expected[i].push_back(j), expected[j].push_back(i);
-            }
-          for (auto& neighbours : expected) std::sort(neighbours.begin(), neighbours.end());
-
-          std::set<std::pair<int, int>> listed;
-          for (int i = 0; i < n; ++i)
-            for (int e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e)
-              EXPECT_TRUE(listed.insert(std::minmax(i, list.partners()[e])).second) << i << " " << list.partners()[e];
-          std::size_t expected_pairs = 0;
-          for (int i = 0; i < n; ++i) {
-            const std::vector<int> full(list.neighbors().begin() + list.neighbor_offsets()[i],
-                                        list.neighbors().begin() + list.neighbor_offsets()[i + 1]);
-            EXPECT_EQ(full, expected[i]) << "particle " << i;
-            expected_pairs += expected[i].size();
-          }
-          EXPECT_EQ(2 * listed.size(), expected_pairs);
-          EXPECT_GT(expected_pairs, std::size_t(4 * n));  // a dense enough scatter to test anything
+          expect_every_pair_listed(cells_across, periodic, varied);
         }
-      }
-    }
   }
   lanes::use(true);
 }
