@@ -99,6 +99,8 @@ class NeighborList {
   // The skin of a grain of radius `radius` with squared relative speed
   // `speed2`, the largest grain's radius being `radius_max`.
   double skin_of(double speed2, double next2, double radius, double radius_max) const;
+  // The largest grain's radius; 0 without grains.
+  static double largest_grain_radius(const Particles& particles);
   // Every particle's skin s: the base skin.
   AlignedArray<double> base_skins(std::size_t count) const { return AlignedArray<double>(count, skin_); }
   double base_skin() const { return skin_; }

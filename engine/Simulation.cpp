@@ -226,8 +226,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   // A region ends at the run's last step or for a build on the whole bed:
   // every region after the first follows one.
   bool first_region = true;
-  const int grains = int(particles_.grain_count);
-  grain_radius_max_ = grains ? *std::max_element(particles_.radius.begin(), particles_.radius.begin() + grains) : 0;
+  grain_radius_max_ = NeighborList::largest_grain_radius(particles_);
   built_reference_.resize(n), built_skins_.resize(n), cut_keys_.resize(n);
   const std::int64_t last = step_ + steps;
   while (step_ < last) {
