@@ -346,7 +346,10 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
         // A domain through with its lists steps on, instead of waiting for
         // the others': its first step's ghosts came with the lists, and the
         // others' stamp of that step says their lists are built, so it
-        // connects to their outboxes then, or at the region's end.
+        // connects to their outboxes then, or at the region's end. Its own
+        // contacts are found here rather than by the loop's first test (one
+        // call site for both): that cost two threads 0.7 % (12 alternating
+        // pairs, 11 against), the code laid out otherwise.
         find_own_contacts<E>(d.particles, d.force, d.contacts);
         compute_own_contacts<E>(d.particles, d.list, d.force, d.contacts);
         unconnected = true;
