@@ -291,9 +291,9 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
             integrator.template correct<E::rotation, true>(q, 0, own, acceleration, angular);
             ++step;
           }
-          d.moved[parity].displacement = displacement(d.particles.position, d.reference, d.weight, 0, own, centre);
+          const Displacement moved_now = displacement(d.particles.position, d.reference, d.weight, 0, own, centre);
           d.publish(parity);
-          d.moved[parity].stamp(step);
+          d.moved[parity].stamp(moved_now, step);
           // The others' stamps of this step, asked for before the search:
           // 1.9 % more steps a second at 2 threads on the bench.
           for (int u = 0; u < threads; ++u)

@@ -34,9 +34,14 @@ class alignas(64) StampedDisplacement {
     return *this;
   }
 
-  // After the owner has written `displacement`, and whatever else the step
-  // publishes.
-  void stamp(std::int64_t step) {
+  // After whatever else the step publishes, fence included: the displacement
+  // and its stamps go out together. Stored before the outbox's fence, the
+  // displacement took the lines from a thread spinning on them, which took
+  // them back while the fence waited, so that the stamps needed them once
+  // more (stored here: two threads 1.1 % faster, 10 alternating pairs, 8 in
+  // favour).
+  void stamp(const Displacement& moved, std::int64_t step) {
+    displacement = moved;
     tail_.store(step, std::memory_order_release);
     head_.store(step, std::memory_order_release);
   }

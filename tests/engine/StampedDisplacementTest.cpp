@@ -12,7 +12,7 @@
 namespace segsweep {
 namespace {
 
-// As Simulation::run steps: write the step's copy (by parity), stamp it,
+// As Simulation::run steps: write and stamp the step's copy (by parity),
 // wait for the other's, read it. Every field carries the step, so a read of
 // the copy of two steps before, or of one half-written, shows.
 void step_against(StampedDisplacement (&mine)[2], const StampedDisplacement (&theirs)[2], std::int64_t steps,
@@ -20,10 +20,10 @@ void step_against(StampedDisplacement (&mine)[2], const StampedDisplacement (&th
   for (std::int64_t step = 1; step <= steps; ++step) {
     const int parity = int(step & 1);
     const double value = double(step);
-    Displacement& d = mine[parity].displacement;
+    Displacement d;
     d.largest2 = d.centred2 = value;
     for (int a = 0; a < 3; ++a) d.low[a] = d.high[a] = value;
-    mine[parity].stamp(step);
+    mine[parity].stamp(d, step);
     theirs[parity].await(step);
     const Displacement& read = theirs[parity].displacement;
     bool same = read.largest2 == value && read.centred2 == value;
