@@ -1,5 +1,7 @@
 #include "CorePinning.h"
 
+#include "SpinWait.h"
+
 #include <omp.h>
 
 #if defined(__linux__)
@@ -41,14 +43,16 @@ CorePinning::~CorePinning() {
 }
 
 void CorePinning::pin(int thread, int threads) const {
+  const bool own_core = threads >= 2 && threads == int(cpus_.size());
+  spin_patience = own_core ? own_core_patience : shared_core_patience;
 #if defined(__linux__)
-  if (threads < 2 || threads != int(cpus_.size()) || pinned_cpu == cpus_[thread]) return;
+  if (!own_core || pinned_cpu == cpus_[thread]) return;
   cpu_set_t set;
   CPU_ZERO(&set);
   CPU_SET(cpus_[thread], &set);
   if (set_affinity(set)) pinned_cpu = cpus_[thread];
 #else
-  (void)thread, (void)threads;
+  (void)thread;
 #endif
 }
 

@@ -26,7 +26,8 @@ class CorePinning {
   CorePinning& operator=(const CorePinning&) = delete;
 
   // By each thread of a region, with its omp_get_thread_num() and the
-  // team's size.
+  // team's size; it also sets how long the thread spins before it yields
+  // (spin_patience, SpinWait.h): longer when it has a CPU of its own.
   void pin(int thread, int threads) const;
 
  private:

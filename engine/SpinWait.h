@@ -13,12 +13,21 @@
 
 namespace segsweep {
 
+// How long a thread spins before it yields, set for its team by
+// CorePinning::pin(). A team that may share cores (more threads than CPUs,
+// or placed by OpenMP) loses at most the short one per wait. One with a core
+// per thread waits longer: within 10 µs, the waits for a thread whose slab
+// had just been cut anew, or that took a page fault (8 µs here), yielded, and
+// two threads ran about 1.2 % slower than within 100 µs (four rounds of 10 to
+// 12 alternating pairs: +2.0, +1.2, −0.3, +1.3 %; 28 of 44 pairs in favour);
+// 1 ms was no better (10 pairs, 5 in favour).
+inline constexpr std::chrono::microseconds shared_core_patience{10}, own_core_patience{100};
+inline thread_local std::chrono::microseconds spin_patience = shared_core_patience;
+
 template <class Done>
 void spin_until(Done done) {
   using Clock = std::chrono::steady_clock;
-  // Longer than a step's waits of a team with a core each; a team with
-  // more threads than cores loses at most this much per wait.
-  constexpr std::chrono::microseconds patience{10};
+  const std::chrono::microseconds patience = spin_patience;
   // Tries between clock reads, each read costing some 25 ns here: a wait
   // that ends within them reads no clock at all.
   constexpr std::uint64_t tries = 256;

@@ -1,14 +1,16 @@
-// A team as large as the CPUs its caller may use takes one CPU each; the
-// caller, a sweep's worker perhaps, gets its CPUs back; a smaller team is
-// left to the scheduler.
+// A team as large as the CPUs its caller may use takes one CPU each and
+// spins longer before it yields; the caller, a sweep's worker perhaps, gets
+// its CPUs back; a smaller team is left to the scheduler.
 #include <gtest/gtest.h>
 #include <omp.h>
 #include <pthread.h>
 #include <sched.h>
 
+#include <chrono>
 #include <vector>
 
 #include "CorePinning.h"
+#include "SpinWait.h"
 #include "Simulation.h"
 
 using namespace segsweep;
@@ -28,14 +30,20 @@ std::vector<int> members(const cpu_set_t& set) {
   return cpus;
 }
 
-// Each thread's CPUs inside a region of `threads` that pins.
-std::vector<std::vector<int>> team_cpus(int threads) {
-  std::vector<std::vector<int>> seen(threads);
+// Each thread's CPUs inside a region of `threads` that pins, and how long
+// it spins before it yields.
+struct Placement {
+  std::vector<int> cpus;
+  std::chrono::microseconds patience;
+};
+
+std::vector<Placement> team_placement(int threads) {
+  std::vector<Placement> seen(threads);
   const CorePinning pinning;
 #pragma omp parallel num_threads(threads)
   {
     pinning.pin(omp_get_thread_num(), omp_get_num_threads());
-    seen[omp_get_thread_num()] = members(own_cpus());
+    seen[omp_get_thread_num()] = {members(own_cpus()), spin_patience};
   }
   return seen;
 }
@@ -57,16 +65,28 @@ class CorePinningTest : public ::testing::Test {
 
 TEST_F(CorePinningTest, AFullTeamTakesOneCpuEachAndTheCallerGetsItsOwnBack) {
   const std::vector<int> cpus = members(before);
-  const auto seen = team_cpus(int(cpus.size()));
-  for (std::size_t t = 0; t < cpus.size(); ++t) EXPECT_EQ(seen[t], std::vector<int>{cpus[t]}) << "thread " << t;
+  const auto seen = team_placement(int(cpus.size()));
+  for (std::size_t t = 0; t < cpus.size(); ++t) {
+    EXPECT_EQ(seen[t].cpus, std::vector<int>{cpus[t]}) << "thread " << t;
+    EXPECT_EQ(seen[t].patience, own_core_patience) << "thread " << t;
+  }
   const cpu_set_t after = own_cpus();
   EXPECT_TRUE(CPU_EQUAL(&before, &after));
 }
 
 TEST_F(CorePinningTest, ASmallerTeamIsLeftToTheScheduler) {
   const std::vector<int> cpus = members(before);
-  const auto seen = team_cpus(int(cpus.size()) - 1);
-  for (std::size_t t = 0; t < seen.size(); ++t) EXPECT_EQ(seen[t], cpus) << "thread " << t;
+  const auto seen = team_placement(int(cpus.size()) - 1);
+  for (std::size_t t = 0; t < seen.size(); ++t) EXPECT_EQ(seen[t].cpus, cpus) << "thread " << t;
+}
+
+// A thread that may share its CPU with a thread it waits for yields soon;
+// the full team's threads, pinned before, learn that they no longer have a
+// CPU each.
+TEST_F(CorePinningTest, ATeamLargerThanTheCpusYieldsSoonerThanAFullOne) {
+  const int cpus = int(members(before).size());
+  team_placement(cpus);
+  for (const Placement& seen : team_placement(cpus + 1)) EXPECT_EQ(seen.patience, shared_core_patience);
 }
 
 TEST_F(CorePinningTest, ASimulationGivesItsCallerItsCpusBack) {
