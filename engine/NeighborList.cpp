@@ -89,10 +89,12 @@ namespace {
 // the speeds ranked.
 constexpr double velocity_unit = 1 << 20;
 
-// The largest of x[0..n), n > 0, in SIMD lanes: max_element's branch per
-// element, which no predictor guesses on grains in random order, took 5.8 k
-// cycle-counter ticks of each build on 1000 grains (median).
+// The largest of x[0..n), 0 if n is 0 (radii and reaches are positive), in
+// SIMD lanes: max_element's branch per element, which no predictor guesses on
+// grains in random order, took 5.8 k cycle-counter ticks of each build on
+// 1000 grains (median).
 double largest(const double* __restrict x, int n) {
+  if (n == 0) return 0;
   double most = x[0];
 #pragma omp simd reduction(max : most)
   for (int i = 1; i < n; ++i) most = std::max(most, x[i]);
@@ -190,7 +192,7 @@ double NeighborList::skin_of(double speed2, double next2, double radius, double 
 }
 
 double NeighborList::largest_grain_radius(const Particles& p) {
-  return p.grain_count ? largest(p.radius.data(), int(p.grain_count)) : 0;
+  return largest(p.radius.data(), int(p.grain_count));
 }
 
 AlignedArray<double> NeighborList::skins_for(const Particles& p) const {
@@ -250,7 +252,7 @@ void NeighborList::make_lists(const Particles& p, const Vec3Array& r, AlignedArr
 
   Grid grid;
   grid.side = side_;
-  grid.reach_max = grains ? largest(reach_.data(), grains) : 0;
+  grid.reach_max = largest(reach_.data(), grains);
   grid.cell = 2 * grid.reach_max;
   if (side_ > 0) {
     const int across = int(std::floor(side_ / grid.cell));
