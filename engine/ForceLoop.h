@@ -16,6 +16,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <bit>
 #include <cstdint>
 #include <type_traits>
 
@@ -82,6 +83,7 @@ struct ContactData {
   // SIMD lanes); per pair the contacts before it (pair h is in contact when
   // contacts_before[h + 1] exceeds contacts_before[h]).
   std::vector<int> contact_pair, contacts_before;
+  std::vector<std::uint64_t> contact_bits;  // scratch of find_contacts: a bit per pair
   std::vector<int> touching;  // per particle and ghost, scratch of the sum pass
   Vec3Array contact_force, contact_moment;
   // Each step: the particles that may touch the floor, the lateral wall, in
@@ -187,19 +189,45 @@ auto separation_in(const Particles& p, const ForceParameters& k) {
 // before h0; contact_forces, free of the unpredictable contact branch,
 // computes contacts c0..c1 in SIMD lanes. The first loop is most of a step's
 // force time.
+//
+// The distance tests keep their outcomes in a word per 64 pairs, and only
+// then are the contacts compacted: a domain searches its own pairs just
+// after stamping its step, and until the other core gives up the stamp's
+// lines every later store waits behind the stamp's (stores leave a core in
+// order), so a store or two per pair from the first pair on stalled the
+// search. Its first quarter ran at 6 cycle-counter ticks a pair against 3.3
+// for the rest; searching in two passes, two threads ran 1.8–2.2 % faster
+// (6 and 10 alternating pairs, 5 and 8 in favour), one thread 0.6–0.9 %.
 template <bool Periodic>
 SEGSWEEP_HOT_LOOP void find_contacts(const Particles& p, const ForceParameters& k, ContactData& data, int h0,
                                      int h1) {
   const auto separation = separation_in<Periodic>(p, k);
   const int *__restrict particle = data.pair_particle.data(), *__restrict partner = data.pair_partner.data();
   const double* __restrict reach2 = data.reach2.data();
+  std::uint64_t* __restrict bits = data.contact_bits.data();
+  for (int base = h0; base < h1; base += 64) {
+    const int end = std::min(base + 64, h1);
+    std::uint64_t word = 0;
+    for (int h = base; h < end; ++h) {
+      double dx, dy, dz;
+      separation(particle[h], partner[h], dx, dy, dz);
+      word |= std::uint64_t(dx * dx + dy * dy + dz * dz < reach2[h]) << (h - base);
+    }
+    bits[(base - h0) >> 6] = word;
+  }
   int *__restrict contact_pair = data.contact_pair.data(), *__restrict before = data.contacts_before.data();
   int contacts = before[h0];  // before[0] is 0
-  for (int h = h0; h < h1; ++h) {
-    double dx, dy, dz;
-    separation(particle[h], partner[h], dx, dy, dz);
-    contact_pair[contacts] = h, before[h] = contacts;
-    contacts += dx * dx + dy * dy + dz * dz < reach2[h];
+  // Runs of pairs out of contact take the count in lanes, not a store each.
+  for (int base = h0; base < h1; base += 64) {
+    const int end = std::min(base + 64, h1);
+    int h = base;
+    for (std::uint64_t word = bits[(base - h0) >> 6]; word; word &= word - 1) {
+      const int next = base + std::countr_zero(word);
+      std::fill(before + h, before + next + 1, contacts);
+      contact_pair[contacts++] = next;
+      h = next + 1;
+    }
+    std::fill(before + h, before + end, contacts);
   }
   before[h1] = contacts;
 }
