@@ -196,8 +196,9 @@ auto separation_in(const Particles& p, const ForceParameters& k) {
 // lines every later store waits behind the stamp's (stores leave a core in
 // order), so a store or two per pair from the first pair on stalled the
 // search. Its first quarter ran at 6 cycle-counter ticks a pair against 3.3
-// for the rest; searching in two passes, two threads ran 1.8–2.2 % faster
-// (6 and 10 alternating pairs, 5 and 8 in favour), one thread 0.6–0.9 %.
+// for the rest; searching in two passes, two threads ran 0.8–2.2 % faster
+// (four sets of 6–10 alternating pairs, 22 of 30 in favour), one thread up
+// to 0.9 %.
 template <bool Periodic>
 SEGSWEEP_HOT_LOOP void find_contacts(const Particles& p, const ForceParameters& k, ContactData& data, int h0,
                                      int h1) {
