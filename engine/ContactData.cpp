@@ -66,7 +66,7 @@ void ContactData::prepare(const Particles& p, ListView list, const ForceParamete
   if (ghosts()) name_own_entries(list);
   incoming.resize(lower), incoming_count.resize(n);
   contact_pair.resize(count), contacts_before.assign(count + 1, 0);
-  contact_bits.resize(count / 64 + 2);
+  contact_bits.resize((count + 63) / 64);  // a search covers at most every pair
   // Room for a store of sixteen lanes past the last (sum_pass).
   touching.resize(p.size() + 16);
   floor_particle.resize(n + 16), lateral_particle.resize(n + 16);
