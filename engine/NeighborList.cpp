@@ -309,8 +309,12 @@ void NeighborList::make_lists(const Particles& p, const Vec3Array& r, AlignedArr
 // cells of the forward half shell for all partners, so each pair is found once,
 // by its owner. Cells are visited in order, reading the grains' coordinates
 // copied in cell order, so that neighbouring cells are read contiguously;
-// threads take contiguous runs of cells, and each grain's partners are sorted,
-// so the lists do not depend on the thread count or on the visiting order.
+// threads take contiguous runs of cells. A grain's partners stay in the order
+// found, which the grid alone sets, and index_neighbors() orders each
+// particle's neighbours by index: the lists do not depend on the thread
+// count. Sorting each grain's partners too cost a domain's build on the
+// paper's bed 3 k cycle-counter ticks (median; 10 k on average), for an
+// order nothing reads.
 void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Grid& grid) {
   const int grains = int(p.grain_count);
   const int n = int(p.size());
@@ -414,7 +418,6 @@ void NeighborList::scan_block(const Grid& grid, int t, int threads) {
         for (int r = merged; r < runs; ++r) scan(run_from[r], run_to[r]);
       }
       count = int(std::copy(intruders, intruders + intruder_count, out + count) - out);
-      if (count > 1) std::sort(out, out + count);
       used += count;
       found_count_[k] = count;
     }
