@@ -1,11 +1,13 @@
 #include "ThreadDomain.h"
 
+#include "EntryRows.h"
 #include "PeriodicImage.h"
 
 #include <algorithm>
 #include <bit>
 #include <cstdint>
 #include <functional>
+#include <numeric>
 #include <utility>
 
 #if defined(__x86_64__)
@@ -224,25 +226,32 @@ void ThreadDomain::measure_speeds(const std::vector<ThreadDomain>& team, int gra
 // intruder's radius along the whole cut (the halo then held 1.7 times the
 // rows on the paper's bed), and its rows would mostly be listed only with
 // one another: the grains are bounded along the axis, each intruder in a box.
-bool ThreadDomain::may_reach(const double* position, double reach) const {
+void ThreadDomain::mark_reachable(const double* x, const double* y, const double* z, int stride,
+                                  const double* reach, int count, char* marked) const {
   // A member grain reaches R_max + s/2 at most (NeighborList::skin_of). A
   // thousandth of the base skin more (a quarter of a micrometre on the
   // paper's bed) is far beyond any rounding of either test, about 1e-16 of
   // a coordinate; a whole skin more took 1.3 % off two threads' speed in
   // halo rows that no member lists.
-  const double margin = 1e-3 * skin_;
-  const double x = position[axis_], far = reach + (radius_max_ + 0.5 * skin_) + margin;
-  if (x > low_ - far && x < high_ + far) return true;
-  for (const auto& intruder : intruders_) {
-    bool near = true;
-    for (int a = 0; a < 3; ++a) {
-      const double separation = position[a] - intruder[a];
-      const double apart = side_ > 0 && a < 2 ? minimum_image(separation, side_) : separation;
-      near = near && std::abs(apart) < reach + intruder[3] + margin;
-    }
-    if (near) return true;
+  const double margin = 1e-3 * skin_, grain_reach = radius_max_ + 0.5 * skin_;
+  const double* along = axis_ == 0 ? x : axis_ == 1 ? y : z;
+#pragma omp simd
+  for (int k = 0; k < count; ++k) {
+    const double v = along[std::size_t(k) * stride], far = reach[k] + grain_reach + margin;
+    marked[k] |= (v > low_ - far) & (v < high_ + far);
   }
-  return false;
+  const double side = side_;
+  for (const auto& intruder : intruders_) {
+    auto apart = [&](const double* c, int a, int k) {
+      const double separation = c[std::size_t(k) * stride] - intruder[a];
+      return std::abs(side > 0 && a < 2 ? minimum_image(separation, side) : separation);
+    };
+#pragma omp simd
+    for (int k = 0; k < count; ++k) {
+      const double close = reach[k] + intruder[3] + margin;
+      marked[k] |= (apart(x, 0, k) < close) & (apart(y, 1, k) < close) & (apart(z, 2, k) < close);
+    }
+  }
 }
 
 void ThreadDomain::choose_skins(const NeighborList& lists, const std::vector<ThreadDomain>& team, int thread,
@@ -257,14 +266,14 @@ void ThreadDomain::choose_skins(const NeighborList& lists, const std::vector<Thr
                                 : lists.base_skin();
   const bool spin = particles.rotating();
   row_ = spin ? 11 : 8;
+  reach_.resize(m), marked_.assign(m, 0);
+  for (int i = 0; i < m; ++i) reach_[i] = particles.radius[i] + 0.5 * skins_[i];
+  const Vec3Array& r = particles.position;
+  for (std::size_t u = 0; u < team.size(); ++u)
+    if (int(u) != thread) team[u].mark_reachable(r.x.data(), r.y.data(), r.z.data(), 1, reach_.data(), m, marked_.data());
   export_.clear();
   for (int i = 0; i < m; ++i) {
-    const double reach = particles.radius[i] + 0.5 * skins_[i];
-    const double position[] = {particles.position.x[i], particles.position.y[i], particles.position.z[i]};
-    bool wanted = false;
-    for (std::size_t u = 0; u < team.size(); ++u)
-      wanted = wanted || (int(u) != thread && team[u].may_reach(position, reach));
-    if (!wanted) continue;
+    if (!marked_[i]) continue;
     const Particles& q = particles;
     // In the order of Row.
     const double row[] = {double(members_[i]), q.position.x[i], q.position.y[i], q.position.z[i], skins_[i],
@@ -283,11 +292,16 @@ void ThreadDomain::finish_build(const std::vector<ThreadDomain>& team, int threa
     if (int(u) == thread) continue;
     // Its stride: a domain without members may hold no Ω (Particles::rotating).
     const std::vector<double>& rows = team[u].export_;
-    for (std::size_t r = 0; r < rows.size(); r += team[u].row_) {
-      const double* row = rows.data() + r;
-      const double reach = p.radius[std::size_t(row[row_index])] + 0.5 * row[row_skin];
-      if (may_reach(row + row_position, reach)) halo_.push_back(row);
+    const int stride = team[u].row_, count = int(rows.size()) / stride;
+    reach_.resize(count), marked_.assign(count, 0);
+    for (int k = 0; k < count; ++k) {
+      const double* row = rows.data() + std::size_t(k) * stride;
+      reach_[k] = p.radius[std::size_t(row[row_index])] + 0.5 * row[row_skin];
     }
+    const double* at = rows.data() + row_position;
+    mark_reachable(at, at + 1, at + 2, stride, reach_.data(), count, marked_.data());
+    for (int k = 0; k < count; ++k)
+      if (marked_[k]) halo_.push_back(rows.data() + std::size_t(k) * stride);
   }
   std::sort(halo_.begin(), halo_.end(),
             [](const double* a, const double* b) { return a[row_index] < b[row_index]; });
@@ -296,6 +310,7 @@ void ThreadDomain::finish_build(const std::vector<ThreadDomain>& team, int threa
   const int h = int(halo_.size()), count = m + h;
   near_.radius.resize(count), near_.position.x.resize(count), near_.position.y.resize(count);
   near_.position.z.resize(count), near_skins_.resize(count), near_local_.resize(count);
+  member_near_.resize(m);
   near_.grain_count = 0;
   for (int a = 0, b = 0, s = 0; s < count; ++s) {
     const bool member = b == h || (a < m && members_[a] < int(halo_[b][row_index]));
@@ -304,7 +319,8 @@ void ThreadDomain::finish_build(const std::vector<ThreadDomain>& team, int threa
     near_.grain_count += index < int(p.grain_count);
     if (member) {
       near_.position.x[s] = particles.position.x[a], near_.position.y[s] = particles.position.y[a];
-      near_.position.z[s] = particles.position.z[a], near_skins_[s] = skins_[a], near_local_[s] = a++;
+      near_.position.z[s] = particles.position.z[a], near_skins_[s] = skins_[a], near_local_[s] = a;
+      member_near_[a++] = s;
     } else {
       const double* row = halo_[b];
       near_.position.x[s] = row[row_position], near_.position.y[s] = row[row_position + 1];
@@ -316,35 +332,46 @@ void ThreadDomain::finish_build(const std::vector<ThreadDomain>& team, int threa
   near_lists_.build(near_, near_.position, near_skins_);
 
   // The members' rows, in local indices: the halo particles they name are
-  // the ghosts, numbered in ascending index after the members.
+  // the ghosts, numbered in ascending index after the members. Flat loops
+  // over members and over entries: a row holds two or three entries, and a
+  // loop a row cost a mispredicted exit each (the translation then took 14 k
+  // cycle-counter ticks of a build against 7 k, medians on the paper's bed).
   const int* offsets = near_lists_.neighbor_offsets().data();
   const int* neighbors = near_lists_.neighbors().data();
-  ghost_rank_.assign(h, 0);
-  ghosts_.clear(), exported_.clear();
+  const Vec3Array& at = near_lists_.reference();
+  const double* near_weight = near_lists_.weights().data();
   offsets_.resize(m + 1);
   offsets_[0] = 0;
   reference.resize(m), weight.resize(m);
-  for (int s = 0; s < count; ++s) {
-    if (near_local_[s] < 0) continue;
-    const int local = near_local_[s];
-    for (auto axis : axes) (reference.*axis)[local] = (near_lists_.reference().*axis)[s];
-    weight[local] = near_lists_.weights()[s];
-    bool read_elsewhere = false;
-    for (int e = offsets[s]; e < offsets[s + 1]; ++e)
-      if (near_local_[neighbors[e]] < 0) ghost_rank_[~near_local_[neighbors[e]]] = 1, read_elsewhere = true;
-    if (read_elsewhere) exported_.push_back(local);
-    offsets_[local + 1] = offsets_[local] + offsets[s + 1] - offsets[s];
+  for (int a = 0; a < m; ++a) {
+    const int s = member_near_[a];
+    offsets_[a + 1] = offsets[s + 1] - offsets[s];
+    reference.x[a] = at.x[s], reference.y[a] = at.y[s], reference.z[a] = at.z[s];
+    weight[a] = near_weight[s];
   }
+  std::partial_sum(offsets_.begin(), offsets_.end(), offsets_.begin());
+  // Every entry is written and a member's kept, the next entry overwriting
+  // a halo row's; an entry that names no ghost marks the spare slot of
+  // ghost_rank_, and a halo row's entries update that of lists_ghost_.
+  const int near_entries = offsets[count];
+  entry_rows(offsets, count, entry_near_);
+  neighbors_.resize(near_entries + 1);
+  ghost_rank_.assign(h + 1, 0), lists_ghost_.assign(m + 1, 0);
+  for (int e = 0, kept = 0; e < near_entries; ++e) {
+    const int row = near_local_[entry_near_[e]], j = near_local_[neighbors[e]];
+    const bool member_row = row >= 0, ghost = member_row && j < 0;
+    neighbors_[kept] = j;
+    kept += member_row;
+    ghost_rank_[ghost ? ~j : h] = 1;
+    lists_ghost_[member_row ? row : m] |= ghost;
+  }
+  ghosts_.clear(), exported_.clear();
   for (int b = 0; b < h; ++b)
     if (ghost_rank_[b]) ghost_rank_[b] = 1 + int(ghosts_.size()), ghosts_.push_back(int(halo_[b][row_index]));
+  for (int a = 0; a < m; ++a)
+    if (lists_ghost_[a]) exported_.push_back(a);
   neighbors_.resize(offsets_[m]);
-  for (int s = 0, e_out = 0; s < count; ++s) {
-    if (near_local_[s] < 0) continue;
-    for (int e = offsets[s]; e < offsets[s + 1]; ++e) {
-      const int j = near_local_[neighbors[e]];
-      neighbors_[e_out++] = j >= 0 ? j : m + ghost_rank_[~j] - 1;
-    }
-  }
+  for (int& j : neighbors_) j = j >= 0 ? j : m + ghost_rank_[~j] - 1;
   list = {offsets_.data(), neighbors_.data(), m};
 
   // The ghosts' state, from the rows; radii and masses from `p`, which no

@@ -154,9 +154,15 @@ class ThreadDomain {
   std::vector<std::array<double, 4>> intruders_;  // the member intruders' positions and R + s/2
   double skin_ = 0;             // the base skin
   double side_ = 0;             // periodic in x and y, if > 0
-  // Whether a particle at `position`, reaching `reach`, may be listed with a
-  // member: near the member grains' extent along the axis, or an intruder's box.
-  bool may_reach(const double* position, double reach) const;
+  // Marks each of `count` particles that may be listed with a member: near
+  // the member grains' extent along the axis, or an intruder's box. The k-th
+  // is at (x, y, z)[k * stride] and reaches reach[k]. Flat loops, the extent
+  // and then each intruder's box: a call a particle, members and halo rows
+  // together, took 8 k cycle-counter ticks more of a build (medians).
+  void mark_reachable(const double* x, const double* y, const double* z, int stride, const double* reach,
+                      int count, char* marked) const;
+  std::vector<double> reach_;  // scratch of mark_reachable's callers: R + s/2 of the particles tested
+  std::vector<char> marked_;
   int own_grains_ = 0;          // members that are grains: the first ones
   NeighborList::VelocitySum velocity_sum_{};
   std::vector<double> speed2_;  // of the member grains
@@ -171,7 +177,10 @@ class ThreadDomain {
   Particles near_;              // members and halo, by index: radii and positions
   AlignedArray<double> near_skins_;
   std::vector<int> near_local_;  // per near particle: a member's local index, or ~ its halo rank
+  std::vector<int> member_near_;  // per member, its near index
+  std::vector<int> entry_near_;   // per entry of the near lists, its near particle
   std::vector<int> ghost_rank_;  // per halo rank: 1 + its rank among the ghosts, or 0 if no member lists it
+  std::vector<char> lists_ghost_;  // per member: whether its row names a ghost
   NeighborList near_lists_{0, 0};
 };
 
