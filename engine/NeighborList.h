@@ -3,12 +3,12 @@
 // Intruders, however large, stay out of the grid: each one scans the cells its
 // reach covers, so the cells (and the cost per step) do not grow with R_big.
 //
-// Pairs are listed once, under their owner, in the order the build found them
-// (the half lists, for whatever visits each pair once). Each particle's neighbours
-// are listed too, in ascending index, the order its force sums them: a
-// thread computes the forces on its own particles alone, without atomics, and
-// the sum does not depend on the thread count, on which particle of a pair
-// owns it, on the skin or on when the lists were built.
+// Pairs are listed once, under their owner, in the order the build found
+// them (the half lists, for whatever visits each pair once). Each particle's
+// neighbours are listed too, in ascending index, the order its force sums
+// them: a thread computes the forces on its own particles alone, without
+// atomics, and the sum does not depend on the thread count, on which particle
+// of a pair owns it, on the skin or on when the lists were built.
 
 #include <algorithm>
 #include <array>

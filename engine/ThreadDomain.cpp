@@ -270,7 +270,8 @@ void ThreadDomain::choose_skins(const NeighborList& lists, const std::vector<Thr
   for (int i = 0; i < m; ++i) reach_[i] = particles.radius[i] + 0.5 * skins_[i];
   const Vec3Array& r = particles.position;
   for (std::size_t u = 0; u < team.size(); ++u)
-    if (int(u) != thread) team[u].mark_reachable(r.x.data(), r.y.data(), r.z.data(), 1, reach_.data(), m, marked_.data());
+    if (int(u) != thread)
+      team[u].mark_reachable(r.x.data(), r.y.data(), r.z.data(), 1, reach_.data(), m, marked_.data());
   export_.clear();
   for (int i = 0; i < m; ++i) {
     if (!marked_[i]) continue;
