@@ -161,7 +161,8 @@ class ThreadDomain {
   // together, took 8 k cycle-counter ticks more of a build (medians).
   void mark_reachable(const double* x, const double* y, const double* z, int stride, const double* reach,
                       int count, char* marked) const;
-  std::vector<double> reach_;  // scratch of mark_reachable's callers: R + s/2 of the particles tested
+  // Scratch of mark_reachable's callers: R + s/2 of the particles tested, and their marks.
+  std::vector<double> reach_;
   std::vector<char> marked_;
   int own_grains_ = 0;          // members that are grains: the first ones
   NeighborList::VelocitySum velocity_sum_{};
