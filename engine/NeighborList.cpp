@@ -187,7 +187,7 @@ double NeighborList::skin_of(double speed2, double next2, double radius, double 
   double s = next2 > 0 ? std::min(room, skin_ * std::sqrt(speed2 / next2)) : room;
   // Not one rounding beyond the largest grain's reach: the cells, and a
   // periodic box's count of them, stay exactly those of the base skin.
-  while (radius + 0.5 * s > radius_max + 0.5 * skin_) s = std::nextafter(s, 0.0);
+  while (reach(radius, s) > reach(radius_max, skin_)) s = std::nextafter(s, 0.0);
   return s;
 }
 
@@ -247,7 +247,7 @@ void NeighborList::make_lists(const Particles& p, const Vec3Array& r, AlignedArr
       throw std::invalid_argument("particle " + std::to_string(i) + "'s neighbour skin " + std::to_string(s) +
                                   " m is not a finite skin of at least the base skin, " + std::to_string(skin_) + " m");
     weights_[i] = weight(s);
-    reach_[i] = p.radius[i] + 0.5 * s;
+    reach_[i] = reach(p.radius[i], s);
   }
 
   Grid grid;

@@ -99,6 +99,10 @@ class NeighborList {
   // The skin of a grain of radius `radius` with squared relative speed
   // `speed2`, the largest grain's radius being `radius_max`.
   double skin_of(double speed2, double next2, double radius, double radius_max) const;
+  // How far a particle of radius `radius` and skin `skin` reaches: a pair is
+  // listed within the sum of its two reaches. Whatever decides which
+  // particles may be listed together (a domain's halo) tests this one.
+  static double reach(double radius, double skin) { return radius + 0.5 * skin; }
   // The largest grain's radius; 0 without grains.
   static double largest_grain_radius(const Particles& particles);
   // Every particle's skin s: the base skin.

@@ -202,7 +202,7 @@ void ThreadDomain::begin_build(const NeighborList& lists, int axis, int grains, 
   intruders_.clear();
   for (int i = own_grains_; i < m; ++i)
     intruders_.push_back({particles.position.x[i], particles.position.y[i], particles.position.z[i],
-                          particles.radius[i] + 0.5 * skin});
+                          NeighborList::reach(particles.radius[i], skin)});
   velocity_sum_ = {};
   NeighborList::add_velocities(particles.velocity, 0, own_grains_, velocity_sum_);
 }
@@ -233,7 +233,7 @@ void ThreadDomain::mark_reachable(const double* x, const double* y, const double
   // paper's bed) is far beyond any rounding of either test, about 1e-16 of
   // a coordinate; a whole skin more took 1.3 % off two threads' speed in
   // halo rows that no member lists.
-  const double margin = 1e-3 * skin_, grain_reach = radius_max_ + 0.5 * skin_;
+  const double margin = 1e-3 * skin_, grain_reach = NeighborList::reach(radius_max_, skin_);
   const double* along = axis_ == 0 ? x : axis_ == 1 ? y : z;
 #pragma omp simd
   for (int k = 0; k < count; ++k) {
@@ -267,7 +267,7 @@ void ThreadDomain::choose_skins(const NeighborList& lists, const std::vector<Thr
   const bool spin = particles.rotating();
   row_ = spin ? 11 : 8;
   reach_.resize(m), marked_.assign(m, 0);
-  for (int i = 0; i < m; ++i) reach_[i] = particles.radius[i] + 0.5 * skins_[i];
+  for (int i = 0; i < m; ++i) reach_[i] = NeighborList::reach(particles.radius[i], skins_[i]);
   const Vec3Array& r = particles.position;
   for (std::size_t u = 0; u < team.size(); ++u)
     if (int(u) != thread)
@@ -297,7 +297,7 @@ void ThreadDomain::finish_build(const std::vector<ThreadDomain>& team, int threa
     reach_.resize(count), marked_.assign(count, 0);
     for (int k = 0; k < count; ++k) {
       const double* row = rows.data() + std::size_t(k) * stride;
-      reach_[k] = p.radius[std::size_t(row[row_index])] + 0.5 * row[row_skin];
+      reach_[k] = NeighborList::reach(p.radius[std::size_t(row[row_index])], row[row_skin]);
     }
     const double* at = rows.data() + row_position;
     mark_reachable(at, at + 1, at + 2, stride, reach_.data(), count, marked_.data());
