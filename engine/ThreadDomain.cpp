@@ -260,14 +260,14 @@ void ThreadDomain::choose_skins(const NeighborList& lists, const std::vector<Thr
   ranked_.clear();
   for (const ThreadDomain& u : team) ranked_.insert(ranked_.end(), u.fastest_.begin(), u.fastest_.end());
   const double next2 = NeighborList::next_after_fastest(ranked_, grains);
-  skins_.resize(m);
-  for (int i = 0; i < m; ++i)
+  skins_.resize(m), reach_.resize(m), marked_.assign(m, 0);
+  for (int i = 0; i < m; ++i) {
     skins_[i] = i < own_grains_ ? lists.skin_of(speed2_[i], next2, particles.radius[i], radius_max_)
                                 : lists.base_skin();
+    reach_[i] = NeighborList::reach(particles.radius[i], skins_[i]);
+  }
   const bool spin = particles.rotating();
   row_ = spin ? 11 : 8;
-  reach_.resize(m), marked_.assign(m, 0);
-  for (int i = 0; i < m; ++i) reach_[i] = NeighborList::reach(particles.radius[i], skins_[i]);
   const Vec3Array& r = particles.position;
   for (std::size_t u = 0; u < team.size(); ++u)
     if (int(u) != thread)
