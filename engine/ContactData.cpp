@@ -69,6 +69,7 @@ void ContactData::prepare(const Particles& p, ListView list, const ForceParamete
   contact_bits.resize((count + 63) / 64);  // a search covers at most every pair
   // Room for a store of sixteen lanes past the last (sum_pass).
   touching.resize(p.size() + 16);
+  busy_count = -1;
   floor_particle.resize(n + 16), lateral_particle.resize(n + 16);
   floor_touching.resize(n), lateral_touching.resize(n);
   floor_flag.resize(n), lateral_flag.resize(n);

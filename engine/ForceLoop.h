@@ -84,7 +84,11 @@ struct ContactData {
   // contacts_before[h + 1] exceeds contacts_before[h]).
   std::vector<int> contact_pair, contacts_before;
   std::vector<std::uint64_t> contact_bits;  // scratch of find_contacts: a bit per pair
-  std::vector<int> touching;  // per particle and ghost, scratch of the sum pass
+  // Per particle and ghost: the sum pass's flags, then the particles whose
+  // accelerations it stored (`busy_count` of them; -1 after prepare()). The
+  // others' hold the accelerations of touching nothing, which persist.
+  std::vector<int> touching;
+  int busy_count = -1;
   Vec3Array contact_force, contact_moment;
   // Each step: the particles that may touch the floor, the lateral wall, in
   // ascending order, with their wall contacts' force, n × S and whether they
@@ -369,6 +373,22 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
     return clear * clear;
   };
   int *__restrict floor_flag = data.floor_flag.data(), *__restrict lateral_flag = data.lateral_flag.data();
+  auto at_rest = [&](int i) {
+    ax[i] = 0.0 * inv_mass[i], ay[i] = 0.0 * inv_mass[i], az[i] = 0.0 * inv_mass[i];
+    if constexpr (Gravity) az[i] -= k.gravity;
+    if constexpr (Rotation) {
+      const double scale = -radius[i] * inv_inertia[i];
+      bx[i] = scale * 0.0, by[i] = scale * 0.0, bz[i] = scale * 0.0;
+    }
+  };
+  // Only the particles the last pass stored are set back: storing every
+  // particle's, step after step the same, streamed six arrays more.
+  if (data.busy_count < 0) {
+#pragma omp simd
+    for (int i = 0; i < n; ++i) at_rest(i);
+  } else {
+    for (int b = 0; b < data.busy_count; ++b) at_rest(flagged[b]);
+  }
 #pragma omp simd
   for (int i = 0; i < n; ++i) {
     const bool floor = radius[i] - (pz[i] - wall.z) > 0;
@@ -376,12 +396,6 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
     if constexpr (LateralWall) lateral = px[i] * px[i] + py[i] * py[i] > clear2(i);
     floor_flag[i] = floor, lateral_flag[i] = lateral;
     flagged[i] = incoming_count[i] > 0 || floor || lateral;
-    ax[i] = 0.0 * inv_mass[i], ay[i] = 0.0 * inv_mass[i], az[i] = 0.0 * inv_mass[i];
-    if constexpr (Gravity) az[i] -= k.gravity;
-    if constexpr (Rotation) {
-      const double scale = -radius[i] * inv_inertia[i];
-      bx[i] = scale * 0.0, by[i] = scale * 0.0, bz[i] = scale * 0.0;
-    }
   }
   // A few dozen contacts a step flag the bodies that computed them, where
   // counting each particle's contacts would take a gather per particle.
@@ -458,6 +472,7 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
     store(acceleration, i, a);
     if constexpr (Rotation) store(angular_acceleration, i, (-radius_i * inv_inertia[i]) * moment);
   }
+  data.busy_count = count;
 }
 
 }  // namespace detail
