@@ -72,7 +72,6 @@ void ContactData::prepare(const Particles& p, ListView list, const ForceParamete
   busy_count = -1;
   floor_particle.resize(n + 16), lateral_particle.resize(n + 16);
   floor_touching.resize(n), lateral_touching.resize(n);
-  floor_flag.resize(n), lateral_flag.resize(n);
   // Written each step before they are read: grown, never cleared.
   auto room = [n](Vec3Array& a) {
     if (a.size() < std::size_t(n)) a.resize(n);

@@ -84,7 +84,7 @@ struct ContactData {
   // contacts_before[h + 1] exceeds contacts_before[h]).
   std::vector<int> contact_pair, contacts_before;
   std::vector<std::uint64_t> contact_bits;  // scratch of find_contacts: a bit per pair
-  // Per particle and ghost: the sum pass's flags, then the particles whose
+  // Per particle and ghost: the sum pass's flags (flag_busy, ...), then the particles whose
   // accelerations it stored (`busy_count` of them; -1 after prepare()). The
   // others' hold the accelerations of touching nothing, which persist.
   std::vector<int> touching;
@@ -93,7 +93,7 @@ struct ContactData {
   // Each step: the particles that may touch the floor, the lateral wall, in
   // ascending order, with their wall contacts' force, n × S and whether they
   // do touch.
-  std::vector<int> floor_particle, lateral_particle, floor_touching, lateral_touching, floor_flag, lateral_flag;
+  std::vector<int> floor_particle, lateral_particle, floor_touching, lateral_touching;
   Vec3Array floor_force, floor_moment, lateral_force, lateral_moment;
 
   int own_pairs() const { return own_pairs_; }
@@ -115,15 +115,19 @@ namespace detail {
 
 using contact::Vec3;
 
+// What the sum pass flags a particle for, in one word a particle: three
+// arrays of flags were two more streams stored and loaded a step.
+constexpr int flag_busy = 1, flag_floor = 2, flag_lateral = 4;
+
 #if SEGSWEEP_LANES
 // sum_pass's three compactions, sixteen particles at a time (Lanes.h): the
 // scalar loop was about a twentieth of a step. `busy` may be `flagged`
 // itself: a store at count <= i overwrites only flags already read. Each
 // output has room for 16 more than n.
-SEGSWEEP_LANES_TARGET inline int compact_in_lanes(const int* flagged, const int* floor_flag, const int* lateral_flag,
-                                                  int n, int* busy, int* floor_particle, int* lateral_particle,
-                                                  int& floor_count, int& lateral_count) {
-  const __m512i all = _mm512_set1_epi32(-1), sixteen = _mm512_set1_epi32(16);
+SEGSWEEP_LANES_TARGET inline int compact_in_lanes(const int* flagged, int n, int* busy, int* floor_particle,
+                                                  int* lateral_particle, int& floor_count, int& lateral_count) {
+  const __m512i busy_bit = _mm512_set1_epi32(flag_busy), floor_bit = _mm512_set1_epi32(flag_floor),
+                lateral_bit = _mm512_set1_epi32(flag_lateral), sixteen = _mm512_set1_epi32(16);
   __m512i index = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
   int count = 0;
   floor_count = 0, lateral_count = 0;
@@ -131,10 +135,10 @@ SEGSWEEP_LANES_TARGET inline int compact_in_lanes(const int* flagged, const int*
     const int left = n - i;
     const __mmask16 valid = left >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << left) - 1);
     // No lambda: it would not take the function's target.
-    const __mmask16 touching = _mm512_mask_test_epi32_mask(valid, _mm512_maskz_loadu_epi32(valid, flagged + i), all);
-    const __mmask16 floor = _mm512_mask_test_epi32_mask(valid, _mm512_maskz_loadu_epi32(valid, floor_flag + i), all);
-    const __mmask16 lateral =
-        _mm512_mask_test_epi32_mask(valid, _mm512_maskz_loadu_epi32(valid, lateral_flag + i), all);
+    const __m512i flags = _mm512_maskz_loadu_epi32(valid, flagged + i);
+    const __mmask16 touching = _mm512_mask_test_epi32_mask(valid, flags, busy_bit);
+    const __mmask16 floor = _mm512_mask_test_epi32_mask(valid, flags, floor_bit);
+    const __mmask16 lateral = _mm512_mask_test_epi32_mask(valid, flags, lateral_bit);
     _mm512_storeu_si512(busy + count, _mm512_maskz_compress_epi32(touching, index));
     _mm512_storeu_si512(floor_particle + floor_count, _mm512_maskz_compress_epi32(floor, index));
     _mm512_storeu_si512(lateral_particle + lateral_count, _mm512_maskz_compress_epi32(lateral, index));
@@ -372,7 +376,6 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
     const double clear = (k.cylinder_radius - radius[i]) * (1 - 1e-9);
     return clear * clear;
   };
-  int *__restrict floor_flag = data.floor_flag.data(), *__restrict lateral_flag = data.lateral_flag.data();
   auto at_rest = [&](int i) {
     ax[i] = 0.0 * inv_mass[i], ay[i] = 0.0 * inv_mass[i], az[i] = 0.0 * inv_mass[i];
     if constexpr (Gravity) az[i] -= k.gravity;
@@ -394,27 +397,26 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
     const bool floor = radius[i] - (pz[i] - wall.z) > 0;
     bool lateral = false;
     if constexpr (LateralWall) lateral = px[i] * px[i] + py[i] * py[i] > clear2(i);
-    floor_flag[i] = floor, lateral_flag[i] = lateral;
-    flagged[i] = incoming_count[i] > 0 || floor || lateral;
+    flagged[i] = (incoming_count[i] > 0 || floor || lateral) * flag_busy + floor * flag_floor + lateral * flag_lateral;
   }
   // A few dozen contacts a step flag the bodies that computed them, where
   // counting each particle's contacts would take a gather per particle.
   const int* __restrict particle = data.pair_particle.data();
   const int* __restrict contact_pair = data.contact_pair.data();
-  for (int c = 0; c < before[data.pairs()]; ++c) flagged[particle[contact_pair[c]]] = true;
+  for (int c = 0; c < before[data.pairs()]; ++c) flagged[particle[contact_pair[c]]] |= flag_busy;
   int* const busy = flagged;  // compacted in place: busy[b] is written after flagged[b] is read
   int *__restrict floor_particle = data.floor_particle.data(), *__restrict lateral_particle = data.lateral_particle.data();
   int count = 0, floor_count = 0, lateral_count = 0;
 #if SEGSWEEP_LANES
   if (lanes::on)
-    count = compact_in_lanes(flagged, floor_flag, lateral_flag, n, busy, floor_particle, lateral_particle, floor_count,
-                             lateral_count);
+    count = compact_in_lanes(flagged, n, busy, floor_particle, lateral_particle, floor_count, lateral_count);
   else
 #endif
     for (int i = 0; i < n; ++i) {
-      const int touching = flagged[i];
+      const int flags = flagged[i];
       busy[count] = i, floor_particle[floor_count] = i, lateral_particle[lateral_count] = i;
-      count += touching, floor_count += floor_flag[i], lateral_count += lateral_flag[i];
+      count += (flags & flag_busy) != 0, floor_count += (flags & flag_floor) != 0,
+          lateral_count += (flags & flag_lateral) != 0;
     }
   wall_forces<false, true, Rotation>(p, k, wall, floor_particle, floor_count, data.floor_force, data.floor_moment,
                                      data.floor_touching.data());
