@@ -84,9 +84,9 @@ struct ContactData {
   // contacts_before[h + 1] exceeds contacts_before[h]).
   std::vector<int> contact_pair, contacts_before;
   std::vector<std::uint64_t> contact_bits;  // scratch of find_contacts: a bit per pair
-  // Per particle and ghost: the sum pass's flags (flag_busy, ...), then the particles whose
-  // accelerations it stored (`busy_count` of them; -1 after prepare()). The
-  // others' hold the accelerations of touching nothing, which persist.
+  // Per particle and ghost: the sum pass's flags (flag_busy, ...), then the
+  // particles it summed in full (`busy_count` of them; -1 after prepare(),
+  // when every particle's accelerations are to be set).
   std::vector<int> touching;
   int busy_count = -1;
   Vec3Array contact_force, contact_moment;
@@ -345,14 +345,16 @@ SEGSWEEP_HOT_LOOP void wall_forces(const Particles& p, const ForceParameters& k,
 
 // Sums each particle's contacts in list order, adds its wall contacts and
 // gravity, and stores its accelerations. Most grains of a shaken bed touch
-// nothing at a given step: a first loop, in SIMD lanes, gives every particle
-// the accelerations of touching nothing and flags those that may touch a wall
-// (a grain clear of the cylinder by a relative 1e-9 cannot, so it takes no
-// square root) or that receive a contact from a lower partner; the step's
-// contacts flag the bodies that computed them; the wall contacts are computed
-// in SIMD lanes over the particles flagged for each wall; a last loop sums
-// the flagged ones in full. Ghosts: the domain has pairs with ghosts (a team
-// of one has none).
+// nothing at a given step, and keep the accelerations of touching nothing
+// from the pass before: the particles it summed in full are set back to
+// those, then a loop in SIMD lanes flags those that may touch a wall (a grain
+// clear of the cylinder by a relative 1e-9 cannot, so it takes no square
+// root) or that receive a contact from a lower partner; the step's contacts
+// flag the bodies that computed them; the wall contacts are computed in SIMD
+// lanes over the particles flagged for each wall; a last loop sums the
+// flagged ones in full. `acceleration` and `angular_acceleration` are the
+// same arrays at every pass between two prepare()s of `data`. Ghosts: the
+// domain has pairs with ghosts (a team of one has none).
 template <bool Gravity, bool Rotation, bool WallFriction, bool LateralWall, bool Ghosts>
 SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForceParameters& k,
                                 ContactData& data, WallMotion wall, Vec3Array& acceleration,
@@ -384,8 +386,8 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
       bx[i] = scale * 0.0, by[i] = scale * 0.0, bz[i] = scale * 0.0;
     }
   };
-  // Only the particles the last pass stored are set back: storing every
-  // particle's, step after step the same, streamed six arrays more.
+  // Storing every particle's, step after step the same, streamed six arrays
+  // more: one thread 5 % slower on the bench.
   if (data.busy_count < 0) {
 #pragma omp simd
     for (int i = 0; i < n; ++i) at_rest(i);

@@ -123,7 +123,7 @@ class ThreadDomain {
   ListView list;          // the domain's lists, in local indices
   ForceParameters force;  // with this domain's inverse radii
   ContactData contacts;
-  Vec3Array acceleration, angular_acceleration;
+  Vec3Array acceleration, angular_acceleration;  // kept from step to step (sum_pass)
   Vec3Array reference;    // the domain's positions at the neighbour build
   AlignedArray<double> weight;  // and its displacements' weights (NeighborList::weights)
   StampedDisplacement moved[2];  // since the build, at the last two steps (by parity)
