@@ -378,6 +378,9 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
     const double clear = (k.cylinder_radius - radius[i]) * (1 - 1e-9);
     return clear * clear;
   };
+  // The last loop's accelerations with no force and no n × S, the same
+  // operations written apart: one function for both cost one thread 1–2 %
+  // (twice, five alternating pairs each, all against).
   auto at_rest = [&](int i) {
     ax[i] = 0.0 * inv_mass[i], ay[i] = 0.0 * inv_mass[i], az[i] = 0.0 * inv_mass[i];
     if constexpr (Gravity) az[i] -= k.gravity;
