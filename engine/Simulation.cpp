@@ -272,7 +272,6 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
           // The step the displacement and outbox are of: the one predicted
           // (the last run's, for the run's first step).
           const int parity = int((step - unpredicted) & 1);
-          d.claim(parity), d.moved[parity].claim();
           if (unpredicted) {
             integrator.template predict<E::rotation>(q, 0, own);
             unpredicted = false;

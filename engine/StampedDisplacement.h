@@ -14,7 +14,6 @@
 
 #include "NeighborList.h"
 #include "SpinWait.h"
-#include "WritePrefetch.h"
 
 namespace segsweep {
 
@@ -52,12 +51,6 @@ class alignas(64) StampedDisplacement {
   void prefetch() const {
     __builtin_prefetch(this);
     __builtin_prefetch(reinterpret_cast<const char*>(this) + 64);
-  }
-  // Asks for both lines to write, at the start of the step that stamps them:
-  // the other domains read them two steps ago.
-  void claim() {
-    prefetch_for_write(this);
-    prefetch_for_write(reinterpret_cast<const char*>(this) + 64);
   }
   // Returns once `step` is stamped.
   void await(std::int64_t step) const {

@@ -2,13 +2,17 @@
 
 #include "EntryRows.h"
 #include "PeriodicImage.h"
-#include "WritePrefetch.h"
 
 #include <algorithm>
+#include <bit>
 #include <cstdint>
 #include <functional>
 #include <numeric>
 #include <utility>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 namespace segsweep {
 
@@ -411,25 +415,34 @@ void ThreadDomain::connect(const std::vector<ThreadDomain>& team, const DomainPa
   }
 }
 
-void ThreadDomain::claim(int parity) const {
-  const double* out = outbox_[parity].data();
-  const std::size_t used = exported_.size() * std::size_t(stride_);
-  if (used == 0) return;
-  for (std::size_t d = 0; d < used; d += 8) prefetch_for_write(out + d);
-  prefetch_for_write(out + used - 1);  // the last line, if the outbox starts within one
+namespace {
+
+// Streaming stores: an outbox line goes out without first being fetched back
+// from the core that read it two steps ago, a core round trip per line.
+#if defined(__x86_64__)
+void stream(double* to, double value) {
+  _mm_stream_si64(reinterpret_cast<long long*>(to), std::bit_cast<long long>(value));
 }
+void stream_fence() { _mm_sfence(); }  // before the barrier's flag: streaming stores are not ordered
+#else
+void stream(double* to, double value) { *to = value; }
+void stream_fence() {}
+#endif
+
+}  // namespace
 
 void ThreadDomain::publish(int parity) {
   double* out = outbox_[parity].data();
   const bool spin = stride_ == 9;
   auto put = [&](int slot, const Vec3Array& a, int i) {
-    out[slot] = a.x[i], out[slot + 1] = a.y[i], out[slot + 2] = a.z[i];
+    stream(out + slot, a.x[i]), stream(out + slot + 1, a.y[i]), stream(out + slot + 2, a.z[i]);
   };
   for (int i : exported_) {
     put(0, particles.position, i), put(3, particles.velocity, i);
     if (spin) put(6, particles.omega, i);
     out += stride_;
   }
+  stream_fence();
 }
 
 void ThreadDomain::fetch(const std::vector<ThreadDomain>& team, int parity) const {

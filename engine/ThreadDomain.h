@@ -92,16 +92,8 @@ class ThreadDomain {
   // in ascending index (NeighborList::neighbors()), once no domain steps.
   static void collect_lists(const std::vector<ThreadDomain>& team, const DomainPartition& partition,
                             std::vector<int>& offsets, std::vector<int>& neighbors);
-  // Asks for the lines of outbox `parity`, to write, at the start of the
-  // step that publishes into it. The other domains read them two steps ago,
-  // so their cores hold them: a store at publish() then waited a round trip
-  // a line, and so did every store behind it. Streaming stores, which skip
-  // the fetch, drained some 500 cycle-counter ticks after their fence while
-  // the stamp's stores and the own search's queued behind them (the search
-  // ran 30 % slower than repeated at once).
-  void claim(int parity) const;
   // Writes the state of the particles that other domains read into outbox
-  // `parity` (the step's parity), in lines claim() asked for.
+  // `parity` (the step's parity).
   void publish(int parity);
   // Asks for the ghosts' lines in outboxes `parity` as soon as they are
   // published, so that gather() finds them here.
