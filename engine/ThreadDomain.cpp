@@ -418,7 +418,13 @@ void ThreadDomain::connect(const std::vector<ThreadDomain>& team, const DomainPa
 namespace {
 
 // Streaming stores: an outbox line goes out without first being fetched back
-// from the core that read it two steps ago, a core round trip per line.
+// from the core that read it two steps ago, a core round trip per line. They
+// drain some 500 cycle-counter ticks after the fence, and the stamp's stores
+// and the own search's wait behind them; lines claimed for writing
+// (PREFETCHW) at the step's start and stored plainly skip that wait, but the
+// reader then fetches each line from this core instead of memory: two
+// threads ran 2–3.5 % faster at round trips near 100 ns and 0.7–2.6 %
+// slower at 320–410 ns.
 #if defined(__x86_64__)
 void stream(double* to, double value) {
   _mm_stream_si64(reinterpret_cast<long long*>(to), std::bit_cast<long long>(value));
