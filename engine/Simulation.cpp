@@ -291,8 +291,14 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
             integrator.template correct<E::rotation, true>(q, 0, own, acceleration, angular);
             ++step;
           }
-          const Displacement moved_now = displacement(d.particles.position, d.reference, d.weight, 0, own, centre);
+          // Published before the displacement is measured: the outbox's
+          // streaming stores drain some 500 cycle-counter ticks after their
+          // fence, and the stores behind them wait; the displacement only
+          // loads. The own search after the stamp then ran 100–190 ticks
+          // faster (probe), and two threads 0.8–1.2 % (7 of 11 alternating
+          // pairs at round trips of 330–430 ns).
           d.publish(parity);
+          const Displacement moved_now = displacement(d.particles.position, d.reference, d.weight, 0, own, centre);
           d.moved[parity].stamp(moved_now, step);
           // The others' stamps of this step, asked for before the search:
           // 1.9 % more steps a second at 2 threads on the bench.
