@@ -296,7 +296,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
           // fence, and the stores behind them wait; the displacement only
           // loads. The own search after the stamp then ran 100–190 ticks
           // faster (probe), and two threads 0.8–1.2 % (7 of 11 alternating
-          // pairs at round trips of 330–430 ns).
+          // pairs at round trips of 330–430 ns) and 0.4 % near 100 ns (3 of 5).
           d.publish(parity);
           const Displacement moved_now = displacement(d.particles.position, d.reference, d.weight, 0, own, centre);
           d.moved[parity].stamp(moved_now, step);
