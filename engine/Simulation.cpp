@@ -291,12 +291,11 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
             integrator.template correct<E::rotation, true>(q, 0, own, acceleration, angular);
             ++step;
           }
-          // Published before the displacement is measured: the outbox's
-          // streaming stores drain some 500 cycle-counter ticks after their
-          // fence, and the stores behind them wait; the displacement only
-          // loads. The own search after the stamp then ran 100–190 ticks
-          // faster (probe), and two threads 0.8–1.2 % (7 of 11 alternating
-          // pairs at round trips of 330–430 ns) and 0.4 % near 100 ns (3 of 5).
+          // Published before the displacement is measured, which only loads
+          // while publish()'s stores drain: the own search after the stamp
+          // ran 100–190 cycle-counter ticks faster (probe), two threads
+          // 0.8–1.2 % (7 of 11 alternating pairs at round trips of 330–430 ns)
+          // and 0.4 % near 100 ns (3 of 5).
           d.publish(parity);
           const Displacement moved_now = displacement(d.particles.position, d.reference, d.weight, 0, own, centre);
           d.moved[parity].stamp(moved_now, step);

@@ -419,8 +419,8 @@ namespace {
 
 // Streaming stores: an outbox line goes out without first being fetched back
 // from the core that read it two steps ago, a core round trip per line. They
-// drain some 500 cycle-counter ticks after the fence, and the stamp's stores
-// and the own search's wait behind them; lines claimed for writing
+// drain after the fence, and the stores that follow wait for them (publish());
+// lines claimed for writing
 // (PREFETCHW) at the step's start and stored plainly skip that wait, but the
 // reader then fetches each line from this core instead of memory: two
 // threads ran 2–3.5 % faster at round trips near 100 ns and 0.7–2.6 %

@@ -93,7 +93,8 @@ class ThreadDomain {
   static void collect_lists(const std::vector<ThreadDomain>& team, const DomainPartition& partition,
                             std::vector<int>& offsets, std::vector<int>& neighbors);
   // Writes the state of the particles that other domains read into outbox
-  // `parity` (the step's parity).
+  // `parity` (the step's parity). Its stores drain some 500 cycle-counter
+  // ticks after it returns, and every store after them waits until then.
   void publish(int parity);
   // Asks for the ghosts' lines in outboxes `parity` as soon as they are
   // published, so that gather() finds them here.
