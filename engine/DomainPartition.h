@@ -33,9 +33,9 @@ class DomainPartition {
   // any order of `keyed` gives the same slabs.
   static void slabs(std::vector<std::pair<double, int>>& keyed, const BlockBalance& balance, int threads,
                     std::vector<int>& owner);
-  // Takes `owner` (slabs() along the same axis) as the new cut.
-  void reassign(const std::vector<int>& owner) {
-    owner_ = owner;
+  // Takes `owner` (slabs() along `axis`) as the new cut.
+  void reassign(const std::vector<int>& owner, int axis) {
+    owner_ = owner, axis_ = axis;
     assign_members(threads());
   }
 

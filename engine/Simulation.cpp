@@ -200,9 +200,14 @@ void Simulation::store_accelerations() {
 // decision: go on (reading its ghosts), or rebuild the lists (min and max are
 // exact, so the rebuild schedule ignores the thread count). The domains
 // rebuild them themselves (ThreadDomain::begin_build), trading particles
-// first when the slabs are cut anew along the same axis
-// (ThreadDomain::take_slab), unless a new axis is due or they cannot: then
-// the region ends, and the lists are built on the whole bed. Outboxes and
+// first when the slabs are cut anew (ThreadDomain::take_slab), unless they
+// cannot: then the region ends, and the lists are built on the whole bed.
+// Choosing the axis there, every 64 builds, cost a region end each time
+// (about 520 k cycle-counter ticks), and a bed settled and then shaken kept
+// its settled bed's axis, across which 206 listed pairs lay, for a quarter
+// of the bench's 20 000 steps, where a cut across z soon parts 5 to 30: the
+// domains choose it at their cuts (two threads +0.6 % and +1.4 %, 8 of 11
+// alternating pairs). Outboxes and
 // displacements alternate between two copies, so a thread may publish step
 // s + 1 while another still reads step s. Synchronisation dominates a step
 // of a thousand particles on two cores, so a step waits once, for the stamps
@@ -227,7 +232,8 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   // every region after the first follows one.
   bool first_region = true;
   grain_radius_max_ = NeighborList::largest_grain_radius(particles_);
-  built_reference_.resize(n), built_skins_.resize(n), cut_keys_.resize(n);
+  built_reference_.resize(n), built_skins_.resize(n);
+  for (auto& keys : cut_keys_) keys.resize(n);
   const std::int64_t last = step_ + steps;
   while (step_ < last) {
     if (!first_region) rebuild_neighbors();
@@ -325,17 +331,18 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
           d.gather(domains_, parity);
         }
         // The domains build their lists themselves and go on, having cut
-        // the bed anew along the same axis when the shares change and every
-        // few builds as it mixes; every few of those cuts, or where domains
-        // cannot build, the region ends and the bed is cut on the whole bed
-        // (along the axis that is best by then).
+        // the bed anew when the shares change and every few builds as it
+        // mixes, along the axis that is best by then. Where domains cannot
+        // build, and in a periodic box every few of their cuts (they cut it
+        // along z alone), the region ends and the bed is cut on the whole
+        // bed.
         balance_.record(t, std::chrono::duration<double>(busy).count(), own);
         barrier.wait(t, threads);
         if (unconnected) d.connect(domains_, partition_), unconnected = false;
 #pragma omp master
         {
           builds_since_axis_ += rebuild_follows, builds_since_cut_ += rebuild_follows;
-          const bool axis_due = builds_since_axis_ >= builds_per_axis;
+          const bool axis_due = effects_.periodic_sides && builds_since_axis_ >= builds_per_axis;
           const bool cut_anyway = builds_since_cut_ >= builds_per_cut || axis_due;
           const bool cut_due = balance_.rebalance(n, threads, cut_anyway) || cut_anyway;
           const bool in_domains =
@@ -387,17 +394,30 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
 void Simulation::build_in_domains(ThreadDomain& domain, TeamBarrier& barrier, bool cut) {
   const int t = omp_get_thread_num(), threads = omp_get_num_threads();
   const int grains = int(particles_.grain_count);
+  int axis = partition_.axis();
   if (cut) {
-    domain.offer_keys(domains_, t, partition_.axis(), cut_keys_);
+    // The slabs of a periodic box's sides cannot be built in the domains.
+    const bool choose = !effects_.periodic_sides;
+    for (int a = 0; a < 3; ++a)
+      if (choose || a == axis) domain.offer_keys(domains_, t, a, cut_keys_[a]);
     barrier.wait(t, threads);
-    domain.take_slab(domains_, t, partition_, cut_keys_, balance_, particles_);
+    for (int a = 0; a < 3; ++a)
+      if (choose || a == axis) domain.try_slabs(cut_keys_[a], a, balance_, threads, choose);
+    if (choose) {
+      barrier.wait(t, threads);
+      axis = ThreadDomain::fewest_across(domains_, axis);
+    }
+    domain.take_slab(domains_, t, partition_, axis, particles_);
     barrier.wait(t, threads);
     domain.hold_slab();
     // No domain reads the partition again before connect().
 #pragma omp master
-    partition_.reassign(domain.slab_owner());
+    {
+      partition_.reassign(domain.slab_owner(), axis);
+      if (choose) builds_since_axis_ = 0;
+    }
   }
-  domain.begin_build(neighbors_, partition_.axis(), grains, grain_radius_max_);
+  domain.begin_build(neighbors_, axis, grains, grain_radius_max_);
   barrier.wait(t, threads);
   domain.measure_speeds(domains_, grains);
   barrier.wait(t, threads);

@@ -82,8 +82,8 @@ class Simulation {
   int builds_since_axis_ = 0;  // since the partition's axis was chosen
   int builds_since_cut_ = 0;   // since the bed was last cut, in the domains or not
   bool build_in_domains_ = false;  // the domains build the next lists themselves
-  bool cut_in_domains_ = false;    // after cutting the bed anew along the same axis
-  std::vector<std::pair<double, int>> cut_keys_;  // ThreadDomain::offer_keys
+  bool cut_in_domains_ = false;    // after cutting the bed anew
+  std::array<std::vector<std::pair<double, int>>, 3> cut_keys_;  // ThreadDomain::offer_keys, per axis
   // The lists are the domains' (built_reference_ and built_skins_ are
   // theirs, collected): the whole bed's are assembled from the domains' at
   // the end of the run (ThreadDomain::collect_lists), not built again.
@@ -95,7 +95,8 @@ class Simulation {
   AlignedArray<double> built_skins_;
   double grain_radius_max_ = 0;
   // A shaken bed mixes: slabs are cut anew every few builds, in the domains,
-  // and the axis chosen anew, on the whole bed, every few of those.
+  // which choose the axis too, but in a periodic box the axis is chosen
+  // anew, on the whole bed, every few of those.
   static constexpr int builds_per_cut = 8;
   static constexpr int builds_per_axis = 64;
   std::int64_t step_ = 0;

@@ -144,10 +144,37 @@ void ThreadDomain::offer_keys(const std::vector<ThreadDomain>& team, int thread,
   for (int k = 0; k < own(); ++k) keyed[before + k] = {x[k], members_[k]};
 }
 
+void ThreadDomain::try_slabs(const std::vector<std::pair<double, int>>& keyed, int axis, const BlockBalance& balance,
+                             int threads, bool count) {
+  trial_keys_ = keyed;
+  std::vector<int>& owner = trial_owner_[axis];
+  DomainPartition::slabs(trial_keys_, balance, threads, owner);
+  if (!count) return;
+  const int m = own();
+  long across = 0;
+  for (int a = 0; a < m; ++a) {
+    const int home = owner[members_[a]];
+    for (int e = offsets_[a]; e < offsets_[a + 1]; ++e) {
+      const int k = neighbors_[e];
+      across += owner[k < m ? members_[k] : ghosts_[k - m]] != home;
+    }
+  }
+  across_[axis] = across;
+}
+
+int ThreadDomain::fewest_across(const std::vector<ThreadDomain>& team, int axis) {
+  std::array<long, 3> across{};
+  for (const ThreadDomain& u : team)
+    for (int a = 0; a < 3; ++a) across[a] += u.across_[a];
+  int fewest = 0;
+  for (int a = 1; a < 3; ++a)
+    if (across[a] < across[fewest]) fewest = a;
+  return 4 * across[fewest] < 3 * across[axis] ? fewest : axis;
+}
+
 void ThreadDomain::take_slab(const std::vector<ThreadDomain>& team, int thread, const DomainPartition& partition,
-                             std::vector<std::pair<double, int>> keyed, const BlockBalance& balance,
-                             const Particles& p) {
-  DomainPartition::slabs(keyed, balance, int(team.size()), slab_owner_);
+                             int axis, const Particles& p) {
+  slab_owner_.swap(trial_owner_[axis]);
   slab_members_.clear();
   for (int i = 0; i < int(slab_owner_.size()); ++i)
     if (slab_owner_[i] == thread) slab_members_.push_back(i);

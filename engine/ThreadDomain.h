@@ -65,22 +65,35 @@ class ThreadDomain {
   //    and contacts taken as enter() takes them. `p` gives radii and masses.
   void finish_build(const std::vector<ThreadDomain>& team, int thread, const Particles& p, const NeighborList& lists,
                     const ForceParameters& k, bool rotation);
-  // A cut anew along the partition's axis without leaving the domains, just
-  // before a build in them, for a team whose shares moved or whose slabs
-  // have mixed: slabs as DomainPartition::cut makes them, from the members'
-  // present positions. Three stages, each begun once every domain has
-  // finished the one before; then the partition takes slab_owner().
+  // A cut anew without leaving the domains, just before a build in them,
+  // for a team whose shares moved or whose slabs have mixed: slabs as
+  // DomainPartition::cut makes them, from the members' present positions,
+  // along the partition's axis or, if the axis is chosen, along the one
+  // whose slabs leave the fewest entries of the lists across them. Stages,
+  // each begun once every domain has finished the one before; then the
+  // partition takes slab_owner().
   // 1. The members' coordinates along `axis`, into the team's `keyed`
-  //    (one per particle of the bed), domain after domain.
+  //    (one per particle of the bed), domain after domain; along each axis
+  //    if it is chosen.
   void offer_keys(const std::vector<ThreadDomain>& team, int thread, int axis,
                   std::vector<std::pair<double, int>>& keyed) const;
-  // 2. The thread of each particle's slab; the state of this thread's, from
-  //    the domains that hold them (by `partition`, still the old cut), set
-  //    aside. `p`, the bed, gives the arrays' shape; `keyed` is each
-  //    thread's own copy, which the selection reorders.
-  void take_slab(const std::vector<ThreadDomain>& team, int thread, const DomainPartition& partition,
-                 std::vector<std::pair<double, int>> keyed, const BlockBalance& balance, const Particles& p);
-  // 3. The slab's particles become the members.
+  // 2. The thread of each particle's slab along `axis`, from the team's
+  //    `keyed` (a copy of its own, which the selection reorders); if the
+  //    axis is chosen, along each axis, and the entries of this domain's
+  //    lists whose two particles those slabs part.
+  void try_slabs(const std::vector<std::pair<double, int>>& keyed, int axis, const BlockBalance& balance,
+                 int threads, bool count);
+  //    Choosing: the axis whose slabs part the team's fewest entries, the
+  //    partition's own unless another parts fewer than 3/4 of its: x and y
+  //    part about as many in a cylinder, and a new axis moves half the bed.
+  //    Every domain finds the same.
+  static int fewest_across(const std::vector<ThreadDomain>& team, int axis);
+  // 3. The state of this thread's slab along `axis`, from the domains that
+  //    hold it (by `partition`, still the old cut), set aside. `p`, the
+  //    bed, gives the arrays' shape.
+  void take_slab(const std::vector<ThreadDomain>& team, int thread, const DomainPartition& partition, int axis,
+                 const Particles& p);
+  // 4. The slab's particles become the members.
   void hold_slab();
   const std::vector<int>& slab_owner() const { return slab_owner_; }
 
@@ -144,6 +157,9 @@ class ThreadDomain {
   std::vector<std::pair<int, int>> read_;  // per owner, the doubles of its outbox read here
   std::vector<double> outbox_[2];
   // A cut in the domains (offer_keys() to hold_slab()):
+  std::array<std::vector<int>, 3> trial_owner_;  // per axis tried, per particle its slab's thread
+  std::array<long, 3> across_{};                  // per axis tried, the entries its slabs part
+  std::vector<std::pair<double, int>> trial_keys_;
   std::vector<int> slab_owner_, slab_members_;  // per particle its slab's thread; this thread's, ascending
   Particles slab_;                               // their state
   void ready(const ForceParameters& k, bool rotation);  // what enter() and finish_build() share
