@@ -96,8 +96,10 @@ class Simulation {
   double grain_radius_max_ = 0;
   // A shaken bed mixes: slabs are cut anew every few builds, in the domains,
   // which choose the axis too, but in a periodic box the axis is chosen
-  // anew, on the whole bed, every few of those.
-  static constexpr int builds_per_cut = 8;
+  // anew, on the whole bed, every few of those. Once the domains chose the
+  // axis, a cut every 16 builds instead of 8 ran two threads 1.3 % faster
+  // (6 of 8 alternating pairs), every 32 1.0 %, every 4 2.2 % slower (0 of 4).
+  static constexpr int builds_per_cut = 16;
   static constexpr int builds_per_axis = 64;
   std::int64_t step_ = 0;
   std::array<double, 3> centre_{};  // of the displacements, as SimulationState::neighbor_centre
