@@ -5,12 +5,15 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
+#include <utility>
 #include <vector>
 
 #include "BlockBalance.h"
 #include "DomainPartition.h"
 #include "NeighborList.h"
 #include "Particles.h"
+#include "ThreadDomain.h"
 
 namespace segsweep {
 namespace {
@@ -99,6 +102,34 @@ TEST(DomainPartition, EveryCutIsANewEpoch) {
   const long first = partition.epoch();
   partition.cut(lattice.grains, lattice.lists, BlockBalance{}, 2, true);
   EXPECT_NE(partition.epoch(), first);
+}
+
+// The axis two domains choose when they cut the bed anew themselves
+// (ThreadDomain::try_slabs), the bed first cut across x.
+int axis_the_domains_choose(Lattice& bed) {
+  DomainPartition partition;
+  partition.cut(bed.grains, bed.lists, BlockBalance{}, 2, false);
+  std::vector<ThreadDomain> team(2);
+  for (int t = 0; t < 2; ++t) team[t].enter(bed.grains, bed.lists, ForceParameters{}, false, partition, t);
+  std::array<std::vector<std::pair<double, int>>, 3> keyed;
+  for (int a = 0; a < 3; ++a) {
+    keyed[a].resize(bed.grains.size());
+    for (int t = 0; t < 2; ++t) team[t].offer_keys(team, t, a, keyed[a]);
+  }
+  for (int t = 0; t < 2; ++t)
+    for (int a = 0; a < 3; ++a) team[t].try_slabs(keyed[a], a, BlockBalance{}, 2, true);
+  return ThreadDomain::fewest_across(team, partition.axis());
+}
+
+// The domains choose as the whole bed does: a column is cut across z (16
+// pairs across against 64 across x). But they keep their axis unless
+// another parts fewer than 3/4 of its pairs: a new axis moves half the bed,
+// and a bed 10 sites long in y and 8 in x parts 64 pairs across y against
+// 80 across x.
+TEST(DomainPartition, DomainsCutAcrossTheAxisFewestPairsCrossIfItIsWorthIt) {
+  Lattice column(4, 4, 16), nearly_cube(8, 10, 8);
+  EXPECT_EQ(axis_the_domains_choose(column), 2);
+  EXPECT_EQ(axis_the_domains_choose(nearly_cube), 0);
 }
 
 TEST(DomainPartition, OneThreadOwnsAll) {
