@@ -3,7 +3,8 @@
 // into slabs, one per thread, each slab's share of the particles from
 // BlockBalance. The axis is the one whose cut leaves the fewest listed
 // pairs across slabs: a pair across is computed by both of its domains and
-// its two particles are copied between them at every step.
+// its two particles are copied between them at every step. (Domains that
+// cut the bed anew themselves choose it so too, ThreadDomain::try_slabs.)
 //
 // Why not blocks of consecutive indices: a shaken bed mixes, and after a
 // second of shaking a thousand grains had 28 % of their pairs across the
