@@ -342,11 +342,11 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
 #pragma omp master
         {
           builds_since_axis_ += rebuild_follows, builds_since_cut_ += rebuild_follows;
-          const bool axis_due = effects_.periodic_sides && builds_since_axis_ >= builds_per_axis;
+          const bool axis_due = !domains_choose_axis() && builds_since_axis_ >= builds_per_axis;
           const bool cut_anyway = builds_since_cut_ >= builds_per_cut || axis_due;
           const bool cut_due = balance_.rebalance(n, threads, cut_anyway) || cut_anyway;
           const bool in_domains =
-              rebuild_follows && threads > 1 && !(effects_.periodic_sides && partition_.axis() < 2);
+              rebuild_follows && threads > 1 && domains_build_across(partition_.axis());
           repartition_ = (cut_due && !in_domains) || axis_due;
           build_in_domains_ = in_domains && !repartition_;
           cut_in_domains_ = build_in_domains_ && cut_due;
@@ -396,8 +396,7 @@ void Simulation::build_in_domains(ThreadDomain& domain, TeamBarrier& barrier, bo
   const int grains = int(particles_.grain_count);
   int axis = partition_.axis();
   if (cut) {
-    // The slabs of a periodic box's sides cannot be built in the domains.
-    const bool choose = !effects_.periodic_sides;
+    const bool choose = domains_choose_axis();
     for (int a = 0; a < 3; ++a)
       if (choose || a == axis) domain.offer_keys(domains_, t, a, cut_keys_[a]);
     barrier.wait(t, threads);

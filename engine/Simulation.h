@@ -66,6 +66,11 @@ class Simulation {
   void store_accelerations();
   void enter_domain(ThreadDomain& domain, TeamBarrier& barrier);
   void build_in_domains(ThreadDomain& domain, TeamBarrier& barrier, bool cut);
+  // Whether the domains build their lists for slabs cut across `axis`: not
+  // across a periodic box's sides, whose slabs wrap. Where they may cut
+  // across every axis, they choose it themselves when they cut.
+  bool domains_build_across(int axis) const { return !(effects_.periodic_sides && axis < 2); }
+  bool domains_choose_axis() const { return domains_build_across(0) && domains_build_across(1); }
   Displacement moved(int threads, int parity) const;  // every domain's, since the lists were built
   void rebuild_neighbors();
   void set_force_parameters();
