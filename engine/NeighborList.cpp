@@ -469,15 +469,16 @@ void NeighborList::scan_intruders(const Particles& p, const Vec3Array& r, const 
 // (up to the sign of a zero, which no diagonal sees).
 SEGSWEEP_HOT_LOOP Displacement displacement(const Vec3Array& r, const Vec3Array& reference,
                                             const AlignedArray<double>& weight, int begin, int end,
-                                            const std::array<double, 3>& centre) {
+                                            const std::array<double, 3>& centre, const Displacement& before) {
   const double *__restrict x = r.x.data(), *__restrict y = r.y.data(), *__restrict z = r.z.data();
   const double *__restrict x0 = reference.x.data(), *__restrict y0 = reference.y.data(),
                            *__restrict z0 = reference.z.data();
   const double* __restrict w = weight.data();
   const double cx = centre[0], cy = centre[1], cz = centre[2];
   Displacement d;
-  double largest2 = 0, centred2 = 0, low_x = d.low[0], low_y = d.low[1], low_z = d.low[2];
-  double high_x = d.high[0], high_y = d.high[1], high_z = d.high[2];
+  double largest2 = before.largest2, centred2 = before.centred2, low_x = before.low[0], low_y = before.low[1],
+         low_z = before.low[2];
+  double high_x = before.high[0], high_y = before.high[1], high_z = before.high[2];
 #pragma omp simd reduction(max : largest2, centred2, high_x, high_y, high_z) reduction(min : low_x, low_y, low_z)
   for (int i = begin; i < end; ++i) {
     const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];

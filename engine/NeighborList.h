@@ -46,10 +46,11 @@ struct Displacement {
 };
 
 // How far particles begin..end of `r` have moved from `reference`, and from
-// `reference` moved by `centre`; squared distances are scaled by `weight`,
-// each particle's (base skin / its skin)².
+// `reference` moved by `centre`, combined with `before` (that of other
+// particles, about the same centre); squared distances are scaled by
+// `weight`, each particle's (base skin / its skin)².
 Displacement displacement(const Vec3Array& r, const Vec3Array& reference, const AlignedArray<double>& weight,
-                          int begin, int end, const std::array<double, 3>& centre);
+                          int begin, int end, const std::array<double, 3>& centre, const Displacement& before = {});
 
 class NeighborList {
  public:

@@ -278,6 +278,8 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
           // The step the displacement and outbox are of: the one predicted
           // (the last run's, for the run's first step).
           const int parity = int((step - unpredicted) & 1);
+          Displacement tiles_moved;  // of the tiles corrected before the last
+          int last_tile = 0;
           if (unpredicted) {
             integrator.template predict<E::rotation>(q, 0, own);
             unpredicted = false;
@@ -294,7 +296,13 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
               rebuild_follows = false;
               break;
             }
-            integrator.template correct<E::rotation, true>(q, 0, own, acceleration, angular);
+            for (; own - last_tile > correction_tile; last_tile += correction_tile) {
+              const int end = last_tile + correction_tile;
+              integrator.template correct<E::rotation, true>(q, last_tile, end, acceleration, angular);
+              tiles_moved =
+                  displacement(d.particles.position, d.reference, d.weight, last_tile, end, centre, tiles_moved);
+            }
+            integrator.template correct<E::rotation, true>(q, last_tile, own, acceleration, angular);
             ++step;
           }
           // Published before the displacement is measured, which only loads
@@ -303,7 +311,8 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
           // 0.8–1.2 % (7 of 11 alternating pairs at round trips of 330–430 ns)
           // and 0.4 % near 100 ns (3 of 5).
           d.publish(parity);
-          const Displacement moved_now = displacement(d.particles.position, d.reference, d.weight, 0, own, centre);
+          const Displacement moved_now =
+              displacement(d.particles.position, d.reference, d.weight, last_tile, own, centre, tiles_moved);
           d.moved[parity].stamp(moved_now, step);
           // The others' stamps of this step, asked for before the search:
           // 1.9 % more steps a second at 2 threads on the bench.

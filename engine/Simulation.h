@@ -59,6 +59,15 @@ class Simulation {
     return {particles_, step_, neighbors_.reference(), neighbors_.skins(), centre_};
   }
 
+  // A domain larger than this is corrected in tiles of as many particles,
+  // each tile's displacement measured right after it. Gear's 30 arrays of a
+  // 20 000-grain bed stream from L3 (5.8 MB a step against a core's 1 MB of
+  // L2); the displacement then reads the tile's positions, just written, from
+  // L2 instead of streaming them a second time (one thread on 20 000 grains
+  // +2.5 %, 6 of 8 alternating pairs). Smaller tiles cost more in restarted
+  // streams than they save: 1000 grains in tiles of 256 ran 10 % slower.
+  static constexpr int correction_tile = 1024;
+
  private:
   template <class Integrator, class E>
   void run(const Integrator& integrator, std::int64_t steps);

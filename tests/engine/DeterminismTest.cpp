@@ -213,6 +213,34 @@ TEST(LargeIntruder, SameBitsWhenItStraddlesTheCut) {
   EXPECT_EQ(first_difference(one.particles(), two.particles()), "");
 }
 
+// A bed of two and a half tiles (Simulation::correction_tile): one thread
+// corrects it in three tiles, two threads their halves in two each, three
+// threads their thirds at once; the displacement of every tile decides the
+// rebuilds, and the trajectory and the rebuild schedule are the same.
+TEST(LargeBed, SameBitsCorrectedInTilesOrAtOnce) {
+  Case c{"cylinder, Gear, large", ContainerKind::cylinder, IntegratorKind::gear};
+  Scene scene = shaken_scene(c);
+  scene.bed.grain_count = 5 * Simulation::correction_tile / 2;
+  scene.container.radius = 0.01 * std::sqrt(scene.bed.grain_count / 1000.0);
+  scene.bed.settle_time = 0.05;
+  omp_set_num_threads(1);
+  const Particles bed = settle(scene).particles;
+  constexpr std::int64_t steps = 1000;
+  Simulation one(scene, bed);
+  one.advance(steps);
+  ASSERT_GT(int(one.particles().size()), 2 * Simulation::correction_tile);
+  EXPECT_GT(one.neighbors().builds(), 2);
+  for (int threads : {2, 3}) {
+    omp_set_num_threads(threads);
+    Simulation many(scene, bed);
+    many.advance(steps);
+    EXPECT_EQ(first_difference(one.particles(), many.particles()), "") << threads << " threads";
+    EXPECT_EQ(one.neighbors().builds(), many.neighbors().builds()) << threads << " threads";
+    EXPECT_TRUE(one.neighbors().reference() == many.neighbors().reference()) << threads << " threads";
+  }
+  omp_set_num_threads(2);
+}
+
 // Run on one thread: the bits do not depend on the thread count (above), and a
 // second thread's barriers are expensive on a shared machine.
 TEST_P(Determinism, ResumedRunEndsBitwiseEqual) {
