@@ -64,8 +64,9 @@ class Simulation {
   // 20 000-grain bed stream from L3 (5.8 MB a step against a core's 1 MB of
   // L2); the displacement then reads the tile's positions, just written, from
   // L2 instead of streaming them a second time (one thread on 20 000 grains
-  // +2.5 %, 6 of 8 alternating pairs). Smaller tiles cost more in restarted
-  // streams than they save: 1000 grains in tiles of 256 ran 10 % slower.
+  // about +3 %, 9 of 12 alternating pairs). Smaller tiles cost more in
+  // restarted streams than they save: 1000 grains in tiles of 256 ran 10 %
+  // slower. The displacement's last tile waits for publish() (run()).
   static constexpr int correction_tile = 1024;
 
  private:
