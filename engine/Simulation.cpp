@@ -296,7 +296,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
               rebuild_follows = false;
               break;
             }
-            for (; own - last_tile > correction_tile; last_tile += correction_tile) {
+            for (; !d.publishes() && own - last_tile > correction_tile; last_tile += correction_tile) {
               const int end = last_tile + correction_tile;
               integrator.template correct<E::rotation, true>(q, last_tile, end, acceleration, angular);
               tiles_moved =

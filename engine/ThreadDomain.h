@@ -132,6 +132,8 @@ class ThreadDomain {
                       bool moving, int thread);
 
   int own() const { return int(members_.size()); }
+  // Whether publish() writes anything: other domains read some members.
+  bool publishes() const { return !exported_.empty(); }
 
   Particles particles;    // the domain's particles, then the ghosts
   ListView list;          // the domain's lists, in local indices
