@@ -30,14 +30,15 @@ struct Case {
   IntegratorKind integrator;
 };
 
-// A shaken bed of 250 grains with the 2.5 mm intruder, in a container whose
-// cross-section is scaled to the grain count (1000 grains in the paper's).
-Scene shaken_scene(const Case& c) {
+// A shaken bed of `grains` grains with the 2.5 mm intruder, in a container
+// whose cross-section is scaled to the grain count (1000 grains in the
+// paper's).
+Scene shaken_scene(const Case& c, int grains = 250) {
   Scene scene;
   scene.container.kind = c.container;
-  scene.container.radius = 0.01 * std::sqrt(0.25);
-  scene.container.side = 0.0177 * std::sqrt(0.25);
-  scene.bed.grain_count = 250;
+  scene.container.radius = 0.01 * std::sqrt(grains / 1000.0);
+  scene.container.side = 0.0177 * std::sqrt(grains / 1000.0);
+  scene.bed.grain_count = grains;
   scene.bed.settle_time = 0.08;  // the bed has landed; it need not be quiet
   scene.integrator = c.integrator;
   scene.vibration = {2e-3, 40};  // Γ ≈ 12.9: grains fly and collide
@@ -219,9 +220,7 @@ TEST(LargeIntruder, SameBitsWhenItStraddlesTheCut) {
 // rebuilds, and the trajectory and the rebuild schedule are the same.
 TEST(LargeBed, SameBitsCorrectedInTilesOrAtOnce) {
   Case c{"cylinder, Gear, large", ContainerKind::cylinder, IntegratorKind::gear};
-  Scene scene = shaken_scene(c);
-  scene.bed.grain_count = 5 * Simulation::correction_tile / 2;
-  scene.container.radius = 0.01 * std::sqrt(scene.bed.grain_count / 1000.0);
+  Scene scene = shaken_scene(c, 5 * Simulation::correction_tile / 2);
   scene.bed.settle_time = 0.05;
   omp_set_num_threads(1);
   const Particles bed = settle(scene).particles;
