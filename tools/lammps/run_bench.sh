@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # LAMMPS reference benchmark for segsweep (see bench.in).
 #
-#   bash tools/lammps/run_bench.sh [GRAINS=1000] [STEPS=20000] [SETTLE=50000]
+#   bash tools/lammps/run_bench.sh [GRAINS=1000] [STEPS=20000] [SETTLE=50000] [RANKS=1]
 #
-# Runs LAMMPS on one MPI rank with one OpenMP thread and prints
+# Runs LAMMPS on RANKS MPI ranks (mpirun, the box cut across x, each rank
+# bound to a core) with one OpenMP thread each and prints
 #   lammps particle_steps_per_second=<v> grains=<N> steps=<N>
 # where v = (grains + 1 intruder) * steps / loop time of the shaking run,
 # taken from LAMMPS's own "Loop time" line. The full LAMMPS log is kept in
@@ -13,6 +14,7 @@ set -euo pipefail
 grains=${1:-1000}
 steps=${2:-20000}
 settle=${3:-50000}
+ranks=${4:-1}
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 
 lmp_bin=${LMP:-lmp}
@@ -23,9 +25,16 @@ workdir=$(mktemp -d -t lammps_bench.XXXXXX)
 trap 'rm -rf "$workdir"' EXIT
 
 export OMP_NUM_THREADS=1
-# one rank, no MPI launcher needed; -nocite keeps log.cite out of the cwd
-(cd "$workdir" && "$lmp_bin" -nocite -in "$here/bench.in" -log "$log" -screen none \
-    -var steps "$steps" -var grains "$grains" -var settle "$settle") || {
+# one rank needs no MPI launcher; -nocite keeps log.cite out of the cwd
+launch=("$lmp_bin")
+if (( ranks > 1 )); then
+  command -v mpirun >/dev/null || { echo "run_bench.sh: RANKS=$ranks needs mpirun (Debian's lammps brings it)" >&2; exit 1; }
+  # Open MPI refuses root unless told; a container's CI runs as root.
+  export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+  launch=(mpirun -np "$ranks" --bind-to core "$lmp_bin")
+fi
+(cd "$workdir" && "${launch[@]}" -nocite -in "$here/bench.in" -log "$log" -screen none \
+    -var steps "$steps" -var grains "$grains" -var settle "$settle" -var ranks_x "$ranks") || {
   echo "run_bench.sh: lmp failed, see $log" >&2; tail -n 20 "$log" >&2; exit 1; }
 
 # the shaking run is the last "Loop time" line
