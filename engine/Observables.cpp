@@ -24,24 +24,22 @@ double kinetic_energy(const Particles& p) {
 
 namespace {
 
+// A maximum: the pairs' order does not change it.
 double largest_overlap(const Simulation& sim) {
   const Particles& p = sim.particles();
   const Scene& scene = sim.scene();
-  const auto& offsets = sim.neighbors().offsets();
-  const auto& neighbors = sim.neighbors().partners();
   const bool periodic = sim.effects().periodic_sides;
   const double side = scene.container.side;
   const double floor = sim.wall().z;
   double worst = 0;
+  sim.for_each_listed_pair([&](int i, int j) {
+    double dx = p.position.x[i] - p.position.x[j], dy = p.position.y[i] - p.position.y[j];
+    if (periodic) dx = minimum_image(dx, side), dy = minimum_image(dy, side);
+    const double dz = p.position.z[i] - p.position.z[j];
+    const double overlap = p.radius[i] + p.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
+    worst = std::max(worst, overlap / std::min(p.radius[i], p.radius[j]));
+  });
   for (std::size_t i = 0; i < p.size(); ++i) {
-    for (int e = offsets[i]; e < offsets[i + 1]; ++e) {
-      const int j = neighbors[e];
-      double dx = p.position.x[i] - p.position.x[j], dy = p.position.y[i] - p.position.y[j];
-      if (periodic) dx = minimum_image(dx, side), dy = minimum_image(dy, side);
-      const double dz = p.position.z[i] - p.position.z[j];
-      const double overlap = p.radius[i] + p.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
-      worst = std::max(worst, overlap / std::min(p.radius[i], p.radius[j]));
-    }
     worst = std::max(worst, (p.radius[i] - (p.position.z[i] - floor)) / p.radius[i]);
     if (sim.effects().lateral_wall) {
       const double axial = std::hypot(p.position.x[i], p.position.y[i]);

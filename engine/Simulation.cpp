@@ -219,6 +219,11 @@ template <class Integrator, class E>
 void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   if (steps <= 0) return;
   const int n = int(particles_.size());
+  // Lists the last run left in the domains are assembled first, unless the
+  // same team goes on in them: entering the domains anew reads the whole
+  // bed's lists, and a new team may drop a domain.
+  if (lists_stale_ && !(resumable_ && omp_get_max_threads() == partition_.threads() && !omp_get_dynamic()))
+    assemble_lists();
   domains_.resize(omp_get_max_threads());
   const CorePinning pinning;
   // The run's first step is predicted in the domains, which then decide
@@ -232,7 +237,9 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   // every region after the first follows one.
   bool first_region = true;
   grain_radius_max_ = NeighborList::largest_grain_radius(particles_);
-  built_reference_.resize(n), built_skins_.resize(n);
+  // Kept while the lists are the domains': Vec3Array::resize zeroes.
+  if (int(built_reference_.size()) != n) built_reference_.resize(n);
+  built_skins_.resize(n);
   for (auto& keys : cut_keys_) keys.resize(n);
   const std::int64_t last = step_ + steps;
   while (step_ < last) {
@@ -388,12 +395,13 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
     first_region = false;
     resumable_ = step_ == last && !repartition_;
   }
-  if (lists_stale_) {
-    std::vector<int> offsets, neighbors;
-    ThreadDomain::collect_lists(domains_, partition_, offsets, neighbors);
-    neighbors_.adopt(built_reference_, std::move(built_skins_), std::move(offsets), std::move(neighbors));
-    lists_stale_ = false;
-  }
+}
+
+void Simulation::assemble_lists() const {
+  std::vector<int> offsets, neighbors;
+  ThreadDomain::collect_lists(domains_, partition_, offsets, neighbors);
+  neighbors_.adopt(built_reference_, built_skins_, std::move(offsets), std::move(neighbors));
+  lists_stale_ = false;
 }
 
 // The stages of ThreadDomain's build, a barrier between each two: every

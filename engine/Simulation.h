@@ -54,9 +54,23 @@ class Simulation {
   std::int64_t step() const { return step_; }
   double time() const { return double(step_) * scene_.time_step; }
   WallMotion wall() const;
-  const NeighborList& neighbors() const { return neighbors_; }
+  // The whole bed's lists. After a run whose domains built their own, they
+  // are assembled from the domains' here, on the first call, not at every
+  // advance: a job sampling every 200 steps on two threads spent some 77 k
+  // cycle-counter ticks an advance on one thread assembling them, for the
+  // sample's largest overlap alone, which for_each_listed_pair() finds in
+  // the domains' lists. Not for several threads at once.
+  const NeighborList& neighbors() const {
+    if (lists_stale_) assemble_lists();
+    return neighbors_;
+  }
+  // f(i, j) for every listed pair, once each, in no fixed order, either
+  // particle first.
+  template <class F>
+  void for_each_listed_pair(F f) const;
   SimulationState state() const {
-    return {particles_, step_, neighbors_.reference(), neighbors_.skins(), centre_};
+    const NeighborList& lists = neighbors();
+    return {particles_, step_, lists.reference(), lists.skins(), centre_};
   }
 
   // A domain larger than this that publishes nothing (a team of one) is
@@ -85,13 +99,14 @@ class Simulation {
   bool domains_build_across(int axis) const { return !(effects_.periodic_sides && axis < 2); }
   bool domains_choose_axis() const { return domains_build_across(0) && domains_build_across(1); }
   Displacement moved(int threads, int parity) const;  // every domain's, since the lists were built
+  void assemble_lists() const;  // the whole bed's, from the domains' (lists_stale_)
   void rebuild_neighbors();
   void set_force_parameters();
 
   Scene scene_;
   Effects effects_;
   Particles particles_;
-  NeighborList neighbors_;
+  mutable NeighborList neighbors_;  // assembled from the domains' on demand (neighbors())
   ForceParameters force_parameters_;
   std::vector<ThreadDomain> domains_;  // one per thread of the last parallel region
   BlockBalance balance_;
@@ -103,14 +118,14 @@ class Simulation {
   bool cut_in_domains_ = false;    // after cutting the bed anew
   std::array<std::vector<std::pair<double, int>>, 3> cut_keys_;  // ThreadDomain::offer_keys, per axis
   // The lists are the domains' (built_reference_ and built_skins_ are
-  // theirs, collected): the whole bed's are assembled from the domains' at
-  // the end of the run (ThreadDomain::collect_lists), not built again.
-  bool lists_stale_ = false;
+  // theirs, collected): the whole bed's are assembled from the domains'
+  // (ThreadDomain::collect_lists) when first read, not built again.
+  mutable bool lists_stale_ = false;
   // The domains hold the bed as the last run left it, and the next run goes
   // on in them (see run()).
   bool resumable_ = false;
-  Vec3Array built_reference_;
-  AlignedArray<double> built_skins_;
+  mutable Vec3Array built_reference_;
+  mutable AlignedArray<double> built_skins_;
   double grain_radius_max_ = 0;
   // A shaken bed mixes: slabs are cut anew every few builds, in the domains,
   // which choose the axis too, but in a periodic box the axis is chosen
@@ -122,5 +137,28 @@ class Simulation {
   std::int64_t step_ = 0;
   std::array<double, 3> centre_{};  // of the displacements, as SimulationState::neighbor_centre
 };
+
+template <class F>
+void Simulation::for_each_listed_pair(F f) const {
+  if (!lists_stale_) {
+    const std::vector<int>& offsets = neighbors_.offsets();
+    const std::vector<int>& partners = neighbors_.partners();
+    for (int i = 0; i + 1 < int(offsets.size()); ++i)
+      for (int e = offsets[i]; e < offsets[i + 1]; ++e) f(i, partners[e]);
+    return;
+  }
+  // A pair is in the rows of both its particles, each in its owner's
+  // domain; only the lower particle's row gives it.
+  for (int t = 0; t < partition_.threads(); ++t) {
+    const ThreadDomain& d = domains_[t];
+    for (int a = 0; a < d.own(); ++a) {
+      const int i = d.global(a);
+      for (int e = d.list.offsets[a]; e < d.list.offsets[a + 1]; ++e) {
+        const int j = d.global(d.list.neighbors[e]);
+        if (j > i) f(i, j);
+      }
+    }
+  }
+}
 
 }  // namespace segsweep

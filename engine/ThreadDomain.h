@@ -132,6 +132,8 @@ class ThreadDomain {
                       bool moving, int thread);
 
   int own() const { return int(members_.size()); }
+  // The bed's index of local particle k: a member, then a ghost.
+  int global(int k) const { return k < own() ? members_[k] : ghosts_[k - own()]; }
   // Whether publish() writes anything: other domains read some members.
   bool publishes() const { return !exported_.empty(); }
 

@@ -6,13 +6,17 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <map>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "Lanes.h"
 #include "NeighborList.h"
+#include "Observables.h"
 #include "PeriodicImage.h"
 #include "Random.h"
 #include "Settling.h"
@@ -148,6 +152,42 @@ TEST_P(Determinism, SameBitsAdvancedInPieces) {
     EXPECT_TRUE(one.neighbors().reference() == pieces.neighbors().reference()) << threads << " threads first";
     EXPECT_TRUE(one.neighbors().neighbors() == pieces.neighbors().neighbors()) << threads << " threads first";
   }
+}
+
+// A job samples between advances. After a team's advance the lists are the
+// domains' until something reads the whole bed's (Simulation::neighbors());
+// the sample's largest overlap visits the domains' instead: every listed
+// pair once, the pairs of one thread's lists at that step, and the same
+// largest overlap to the bit. An advance that cuts the bed anew at its start
+// (as the threads' measured speeds ask, so not at every run) assembles the
+// lists first; assembled from reference positions zeroed by then, the next
+// builds fell at other steps.
+TEST_P(Determinism, SamplesVisitTheDomainsListedPairsOnce) {
+  const Scene scene = shaken_scene(GetParam());
+  const Particles& bed = landed_bed(GetParam());
+  omp_set_num_threads(1);
+  Simulation one(scene, bed);
+  omp_set_num_threads(2);
+  Simulation two(scene, bed);
+  for (int sample = 0; sample < 40; ++sample) {
+    omp_set_num_threads(1);
+    one.advance(steps / 40);
+    omp_set_num_threads(2);
+    two.advance(steps / 40);
+    ASSERT_EQ(first_difference(one.particles(), two.particles()), "") << "step " << two.step();
+    std::vector<std::pair<int, int>> visited;
+    two.for_each_listed_pair([&](int i, int j) { visited.push_back(std::minmax(i, j)); });
+    std::sort(visited.begin(), visited.end());
+    ASSERT_EQ(std::adjacent_find(visited.begin(), visited.end()), visited.end()) << "step " << two.step();
+    const std::set<std::pair<int, int>> pairs(visited.begin(), visited.end());
+    const auto expected = half_list_pairs(one.neighbors());
+    ASSERT_TRUE(pairs == expected) << "step " << two.step();
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(observe(one).max_overlap),
+              std::bit_cast<std::uint64_t>(observe(two).max_overlap))
+        << "step " << two.step();
+  }
+  EXPECT_GT(two.neighbors().builds(), 2);
+  EXPECT_TRUE(one.neighbors().neighbors() == two.neighbors().neighbors());
 }
 
 // Fewer grains than threads leaves some threads an empty block, and one
