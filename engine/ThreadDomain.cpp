@@ -154,10 +154,7 @@ void ThreadDomain::try_slabs(const std::vector<std::pair<double, int>>& keyed, i
   long across = 0;
   for (int a = 0; a < m; ++a) {
     const int home = owner[members_[a]];
-    for (int e = offsets_[a]; e < offsets_[a + 1]; ++e) {
-      const int k = neighbors_[e];
-      across += owner[k < m ? members_[k] : ghosts_[k - m]] != home;
-    }
+    for (int e = offsets_[a]; e < offsets_[a + 1]; ++e) across += owner[global(neighbors_[e])] != home;
   }
   across_[axis] = across;
 }
@@ -529,12 +526,8 @@ void ThreadDomain::collect_lists(const std::vector<ThreadDomain>& team, const Do
   // A domain's lists keep the bed's order: its members, then its ghosts.
   for (int i = 0; i < n; ++i) {
     const ThreadDomain& d = team[owner[i]];
-    const int m = d.own();
     int* out = neighbors.data() + offsets[i];
-    for (int e = d.offsets_[local[i]]; e < d.offsets_[local[i] + 1]; ++e) {
-      const int k = d.neighbors_[e];
-      *out++ = k < m ? d.members_[k] : d.ghosts_[k - m];
-    }
+    for (int e = d.offsets_[local[i]]; e < d.offsets_[local[i] + 1]; ++e) *out++ = d.global(d.neighbors_[e]);
   }
 }
 
