@@ -161,33 +161,34 @@ TEST_P(Determinism, SameBitsAdvancedInPieces) {
 // largest overlap to the bit. An advance that cuts the bed anew at its start
 // (as the threads' measured speeds ask, so not at every run) assembles the
 // lists first; assembled from reference positions zeroed by then, the next
-// builds fell at other steps.
+// builds fell at other steps. So does a new team, here of three threads and
+// then of two again, which drops a domain.
 TEST_P(Determinism, SamplesVisitTheDomainsListedPairsOnce) {
   const Scene scene = shaken_scene(GetParam());
   const Particles& bed = landed_bed(GetParam());
   omp_set_num_threads(1);
   Simulation one(scene, bed);
   omp_set_num_threads(2);
-  Simulation two(scene, bed);
+  Simulation team(scene, bed);
   for (int sample = 0; sample < 40; ++sample) {
     omp_set_num_threads(1);
     one.advance(steps / 40);
-    omp_set_num_threads(2);
-    two.advance(steps / 40);
-    ASSERT_EQ(first_difference(one.particles(), two.particles()), "") << "step " << two.step();
+    omp_set_num_threads(sample / 13 == 1 ? 3 : 2);
+    team.advance(steps / 40);
+    ASSERT_EQ(first_difference(one.particles(), team.particles()), "") << "step " << team.step();
     std::vector<std::pair<int, int>> visited;
-    two.for_each_listed_pair([&](int i, int j) { visited.push_back(std::minmax(i, j)); });
+    team.for_each_listed_pair([&](int i, int j) { visited.push_back(std::minmax(i, j)); });
     std::sort(visited.begin(), visited.end());
-    ASSERT_EQ(std::adjacent_find(visited.begin(), visited.end()), visited.end()) << "step " << two.step();
+    ASSERT_EQ(std::adjacent_find(visited.begin(), visited.end()), visited.end()) << "step " << team.step();
     const std::set<std::pair<int, int>> pairs(visited.begin(), visited.end());
     const auto expected = half_list_pairs(one.neighbors());
-    ASSERT_TRUE(pairs == expected) << "step " << two.step();
+    ASSERT_TRUE(pairs == expected) << "step " << team.step();
     ASSERT_EQ(std::bit_cast<std::uint64_t>(observe(one).max_overlap),
-              std::bit_cast<std::uint64_t>(observe(two).max_overlap))
-        << "step " << two.step();
+              std::bit_cast<std::uint64_t>(observe(team).max_overlap))
+        << "step " << team.step();
   }
-  EXPECT_GT(two.neighbors().builds(), 2);
-  EXPECT_TRUE(one.neighbors().neighbors() == two.neighbors().neighbors());
+  EXPECT_GT(team.neighbors().builds(), 2);
+  EXPECT_TRUE(one.neighbors().neighbors() == team.neighbors().neighbors());
 }
 
 // Fewer grains than threads leaves some threads an empty block, and one
