@@ -15,7 +15,8 @@ namespace segsweep {
 struct Vec3Array {
   AlignedArray<double> x, y, z;
 
-  void resize(std::size_t n) { x.assign(n, 0.0), y.assign(n, 0.0), z.assign(n, 0.0); }
+  // As std::vector's: kept values stay, new ones are zero.
+  void resize(std::size_t n) { x.resize(n), y.resize(n), z.resize(n); }
   std::size_t size() const { return x.size(); }
   bool operator==(const Vec3Array&) const = default;
 };

@@ -237,9 +237,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
   // every region after the first follows one.
   bool first_region = true;
   grain_radius_max_ = NeighborList::largest_grain_radius(particles_);
-  // Kept while the lists are the domains': Vec3Array::resize zeroes.
-  if (int(built_reference_.size()) != n) built_reference_.resize(n);
-  built_skins_.resize(n);
+  built_reference_.resize(n), built_skins_.resize(n);  // kept while the lists are the domains'
   for (auto& keys : cut_keys_) keys.resize(n);
   const std::int64_t last = step_ + steps;
   while (step_ < last) {

@@ -124,8 +124,8 @@ class Simulation {
   // The domains hold the bed as the last run left it, and the next run goes
   // on in them (see run()).
   bool resumable_ = false;
-  mutable Vec3Array built_reference_;
-  mutable AlignedArray<double> built_skins_;
+  Vec3Array built_reference_;
+  AlignedArray<double> built_skins_;
   double grain_radius_max_ = 0;
   // A shaken bed mixes: slabs are cut anew every few builds, in the domains,
   // which choose the axis too, but in a periodic box the axis is chosen

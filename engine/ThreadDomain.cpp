@@ -29,7 +29,7 @@ void take(const AlignedArray<double>& source, AlignedArray<double>& copy, const 
 }
 
 // A domain's particle set shaped as the bed's `p`, with the same arrays in
-// arrays(). arrays() lists Ω only for a rotating set; resizing would zero a
+// arrays(). arrays() lists Ω only for a rotating set; resizing would cut a
 // kept Ω.
 void shape_like(Particles& local, const Particles& p) {
   local.grain_count = 0;  // unused: grains and intruders are told apart by index in p

@@ -160,8 +160,9 @@ TEST_P(Determinism, SameBitsAdvancedInPieces) {
 // pair once, the pairs of one thread's lists at that step, and the same
 // largest overlap to the bit. An advance that cuts the bed anew at its start
 // (as the threads' measured speeds ask, so not at every run) assembles the
-// lists first; assembled from reference positions zeroed by then, the next
-// builds fell at other steps. So does a new team, here of three threads and
+// lists first; a first version assembled them from reference positions
+// that run() had zeroed by then (Vec3Array::resize did), and the next builds
+// fell at other steps. So does a new team, here of three threads and
 // then of two again, which drops a domain.
 TEST_P(Determinism, SamplesVisitTheDomainsListedPairsOnce) {
   const Scene scene = shaken_scene(GetParam());
