@@ -1,6 +1,7 @@
 #include "NeighborList.h"
 
 #include "EntryRows.h"
+#include "FlushDenormals.h"
 #include "Lanes.h"
 #include "PeriodicImage.h"
 
@@ -333,6 +334,7 @@ void NeighborList::scan_grains(const Particles& p, const Vec3Array& r, const Gri
   } else {
 #pragma omp parallel
     {
+      const FlushDenormals flush;
 #pragma omp single
       block_partners_.resize(omp_get_num_threads());
       scan_block(grid, omp_get_thread_num(), omp_get_num_threads());

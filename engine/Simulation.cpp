@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "CorePinning.h"
+#include "FlushDenormals.h"
 #include "GearIntegrator.h"
 #include "PeriodicImage.h"
 #include "TeamBarrier.h"
@@ -60,6 +61,7 @@ Simulation::Simulation(const Scene& scene, Particles particles)
       effects_(Effects::of(scene, particles)),
       particles_(std::move(particles)),
       neighbors_(scene.skin, effects_.periodic_sides ? scene.container.side : 0.0) {
+  const FlushDenormals flush;
   check_sizes(particles_);
   const std::size_t n = particles_.size();
   const int translation_count = position_derivative_count(scene_.integrator);
@@ -93,6 +95,7 @@ Simulation::Simulation(const Scene& scene, SimulationState state)
       neighbors_(scene.skin, effects_.periodic_sides ? scene.container.side : 0.0),
       step_(state.step),
       centre_(state.neighbor_centre) {
+  const FlushDenormals flush;
   check_sizes(particles_);
   const bool shaped =
       int(particles_.position_derivatives.size()) == position_derivative_count(scene_.integrator) &&
@@ -174,6 +177,7 @@ void Simulation::store_accelerations() {
 #pragma omp parallel
   {
     pinning.pin(omp_get_thread_num(), omp_get_num_threads());
+    const FlushDenormals flush;
     ThreadDomain& d = domains_[omp_get_thread_num()];
     enter_domain(d, barrier);
     compute_accelerations<E>(d.particles, d.list, d.force, d.contacts,
@@ -250,6 +254,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
     {
       const int t = omp_get_thread_num(), threads = omp_get_num_threads();
       pinning.pin(t, threads);
+      const FlushDenormals flush;
       ThreadDomain& d = domains_[t];
       // Every thread reads the partition before any cuts it anew.
       if (resume && first_region && threads == partition_.threads()) d.rejoin(particles_);
@@ -446,6 +451,7 @@ void Simulation::build_in_domains(ThreadDomain& domain, TeamBarrier& barrier, bo
 }
 
 void Simulation::advance(std::int64_t steps) {
+  const FlushDenormals flush;
   with_effects(
       effects_.mask(),
       [&](auto e) {

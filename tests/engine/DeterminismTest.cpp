@@ -14,6 +14,11 @@
 #include <string>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#endif
+
+#include "FlushDenormals.h"
 #include "Lanes.h"
 #include "NeighborList.h"
 #include "Observables.h"
@@ -342,6 +347,39 @@ TEST_P(Determinism, SameBitsWithAndWithoutHandWrittenLanes) {
   }
   lanes::use(true);
 }
+
+#if defined(__SSE2__)
+// In free flight Gear's higher derivatives decay through the subnormal
+// range, and the engine flushes them on every thread it computes on
+// (FlushDenormals.h): the bits do not depend on the mode the calling thread
+// runs in, and that mode comes back.
+TEST(SubnormalMode, SameBitsWhicheverModeTheCallerRuns) {
+  const Case gear{"cylinder_gear", ContainerKind::cylinder, IntegratorKind::gear};
+  const Scene scene = shaken_scene(gear);
+  const Particles& bed = landed_bed(gear);
+  const unsigned caller = _mm_getcsr();
+  const unsigned flush = FlushDenormals::flush_to_zero | FlushDenormals::denormals_are_zero;
+  auto run = [&](unsigned mode, int threads) {
+    omp_set_num_threads(threads);
+    _mm_setcsr(mode);
+    Simulation simulation(scene, bed);
+    simulation.advance(6000);
+    EXPECT_EQ(_mm_getcsr(), mode) << threads << " threads";
+    _mm_setcsr(caller);
+    return simulation.particles();
+  };
+  const Particles plain = run(caller & ~flush, 1);
+  long subnormal = 0;
+  for (const auto& [name, values] : plain.arrays())
+    for (double v : *values) subnormal += std::fpclassify(v) == FP_SUBNORMAL;
+  EXPECT_EQ(subnormal, 0);
+  for (int threads : {1, 2}) {
+    const Particles flushed = run(caller | flush, threads);
+    EXPECT_EQ(first_difference(plain, flushed), "") << threads << " threads";
+  }
+  omp_set_num_threads(2);
+}
+#endif
 
 INSTANTIATE_TEST_SUITE_P(Beds, Determinism,
                          ::testing::Values(Case{"cylinder_gear", ContainerKind::cylinder, IntegratorKind::gear},
