@@ -24,20 +24,18 @@ namespace segsweep {
 
 class FlushDenormals {
  public:
-#if defined(__SSE2__)
-  FlushDenormals() : saved_(_mm_getcsr()) { _mm_setcsr(saved_ | flush_to_zero | denormals_are_zero); }
-  ~FlushDenormals() { _mm_setcsr(saved_); }
-#else
-  FlushDenormals() = default;
-#endif
   FlushDenormals(const FlushDenormals&) = delete;
   FlushDenormals& operator=(const FlushDenormals&) = delete;
-
 #if defined(__SSE2__)
   static constexpr unsigned flush_to_zero = 1u << 15, denormals_are_zero = 1u << 6;  // MXCSR bits
 
+  FlushDenormals() : saved_(_mm_getcsr()) { _mm_setcsr(saved_ | flush_to_zero | denormals_are_zero); }
+  ~FlushDenormals() { _mm_setcsr(saved_); }
+
  private:
   unsigned saved_;
+#else
+  FlushDenormals() = default;
 #endif
 };
 

@@ -39,6 +39,10 @@ struct Case {
   IntegratorKind integrator;
 };
 
+// The beds every test here shakes; landed_bed() lands each once, by name.
+constexpr Case cylinder_gear{"cylinder_gear", ContainerKind::cylinder, IntegratorKind::gear};
+constexpr Case periodic_verlet{"periodic_verlet", ContainerKind::periodic_box, IntegratorKind::verlet};
+
 // A shaken bed of `grains` grains with the 2.5 mm intruder, in a container
 // whose cross-section is scaled to the grain count (1000 grains in the
 // paper's).
@@ -354,9 +358,8 @@ TEST_P(Determinism, SameBitsWithAndWithoutHandWrittenLanes) {
 // (FlushDenormals.h): the bits do not depend on the mode the calling thread
 // runs in, and that mode comes back.
 TEST(SubnormalMode, SameBitsWhicheverModeTheCallerRuns) {
-  const Case gear{"cylinder_gear", ContainerKind::cylinder, IntegratorKind::gear};
-  const Scene scene = shaken_scene(gear);
-  const Particles& bed = landed_bed(gear);
+  const Scene scene = shaken_scene(cylinder_gear);
+  const Particles& bed = landed_bed(cylinder_gear);
   const unsigned caller = _mm_getcsr();
   const unsigned flush = FlushDenormals::flush_to_zero | FlushDenormals::denormals_are_zero;
   auto run = [&](unsigned mode, int threads) {
@@ -382,9 +385,7 @@ TEST(SubnormalMode, SameBitsWhicheverModeTheCallerRuns) {
 #endif
 
 INSTANTIATE_TEST_SUITE_P(Beds, Determinism,
-                         ::testing::Values(Case{"cylinder_gear", ContainerKind::cylinder, IntegratorKind::gear},
-                                           Case{"periodic_verlet", ContainerKind::periodic_box,
-                                                IntegratorKind::verlet}),
+                         ::testing::Values(cylinder_gear, periodic_verlet),
                          [](const auto& info) { return std::string(info.param.name); });
 
 // The neighbour lists are bookkeeping: a grain's force sums its contacts in
@@ -397,7 +398,7 @@ class NeighborLists : public ::testing::Test {
 };
 
 TEST_F(NeighborLists, TrajectoryDoesNotDependOnTheSkin) {
-  const Case c{"cylinder_gear", ContainerKind::cylinder, IntegratorKind::gear};
+  const Case& c = cylinder_gear;
   const Scene narrow = shaken_scene(c);
   Scene wide = narrow;
   wide.skin = 2.4 * narrow.skin;
