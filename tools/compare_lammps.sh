@@ -19,7 +19,8 @@ for r in $(seq "$rounds"); do
   rate=$(OMP_NUM_THREADS="$cores" ./build/segsweep bench --threads "$cores" --steps "$steps" --json |
          /usr/bin/python3 -c 'import json,sys; print(json.load(sys.stdin)["runs"][0]["particle_steps_per_second"])')
   ours+=("$rate")
-  lrate=$(bash tools/lammps/run_bench.sh 1000 "$steps" 50000 "$cores" 2>/dev/null | sed -E 's/.*particle_steps_per_second=([^ ]+).*/\1/')
+  # "" leaves the settling steps at run_bench.sh's own default.
+  lrate=$(bash tools/lammps/run_bench.sh 1000 "$steps" "" "$cores" 2>/dev/null | sed -E 's/.*particle_steps_per_second=([^ ]+).*/\1/')
   theirs+=("$lrate")
   echo "round $r: segsweep $rate, lammps $lrate particle-steps/s"
 done
