@@ -221,8 +221,8 @@ void NeighborList::adopt(const Vec3Array& r, AlignedArray<double> skins, std::ve
   const int n = int(neighbor_offsets.size()) - 1;
   reference_ = r;
   skins_ = std::move(skins);
-  weights_.resize(n);
-  for (int i = 0; i < n; ++i) weights_[i] = weight(skins_[i]);
+  half_skins_.resize(n);
+  for (int i = 0; i < n; ++i) half_skins_[i] = 0.5 * skins_[i];
   neighbor_offsets_ = std::move(neighbor_offsets), neighbors_ = std::move(neighbors);
   offsets_.assign(n + 1, 0);
   partners_.clear();
@@ -240,14 +240,14 @@ void NeighborList::make_lists(const Particles& p, const Vec3Array& r, AlignedArr
     throw std::invalid_argument("neighbour lists need a skin for each of the " + std::to_string(n) + " particles, got " +
                                 std::to_string(skins.size()));
   skins_ = std::move(skins);
-  weights_.resize(n), reach_.resize(n);
+  half_skins_.resize(n), reach_.resize(n);
   for (int i = 0; i < n; ++i) {
     const double s = skins_[i];
-    // Below the base skin, the displacements' spread would no longer bound a pair's approach.
+    // skins_for() gives none below the base skin: a checkpoint's that is was not written by a build.
     if (!(s >= skin_) || !std::isfinite(s))
       throw std::invalid_argument("particle " + std::to_string(i) + "'s neighbour skin " + std::to_string(s) +
                                   " m is not a finite skin of at least the base skin, " + std::to_string(skin_) + " m");
-    weights_[i] = weight(s);
+    half_skins_[i] = 0.5 * s;
     reach_[i] = reach(p.radius[i], s);
   }
 
@@ -467,30 +467,28 @@ void NeighborList::scan_intruders(const Particles& p, const Vec3Array& r, const 
                    grain_intruder_offsets_.begin());
 }
 
-// In SIMD lanes: min and max are exact, so any grouping gives the same box
-// (up to the sign of a zero, which no diagonal sees).
+// In SIMD lanes: min and max are exact, so any grouping gives the same result
+// (up to the sign of a zero, which no comparison sees).
 SEGSWEEP_HOT_LOOP Displacement displacement(const Vec3Array& r, const Vec3Array& reference,
-                                            const AlignedArray<double>& weight, int begin, int end,
+                                            const AlignedArray<double>& half_skin, int begin, int end,
                                             const std::array<double, 3>& centre, const Displacement& before) {
   const double *__restrict x = r.x.data(), *__restrict y = r.y.data(), *__restrict z = r.z.data();
   const double *__restrict x0 = reference.x.data(), *__restrict y0 = reference.y.data(),
                            *__restrict z0 = reference.z.data();
-  const double* __restrict w = weight.data();
+  const double* __restrict h = half_skin.data();
   const double cx = centre[0], cy = centre[1], cz = centre[2];
-  Displacement d;
-  double largest2 = before.largest2, centred2 = before.centred2, low_x = before.low[0], low_y = before.low[1],
-         low_z = before.low[2];
+  double beyond = before.beyond, low_x = before.low[0], low_y = before.low[1], low_z = before.low[2];
   double high_x = before.high[0], high_y = before.high[1], high_z = before.high[2];
-#pragma omp simd reduction(max : largest2, centred2, high_x, high_y, high_z) reduction(min : low_x, low_y, low_z)
+#pragma omp simd reduction(max : beyond, low_x, low_y, low_z) reduction(min : high_x, high_y, high_z)
   for (int i = begin; i < end; ++i) {
-    const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
-    largest2 = std::max(largest2, (dx * dx + dy * dy + dz * dz) * w[i]);
+    const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i], s = h[i];
     const double ex = dx - cx, ey = dy - cy, ez = dz - cz;
-    centred2 = std::max(centred2, (ex * ex + ey * ey + ez * ez) * w[i]);
-    low_x = std::min(low_x, dx), low_y = std::min(low_y, dy), low_z = std::min(low_z, dz);
-    high_x = std::max(high_x, dx), high_y = std::max(high_y, dy), high_z = std::max(high_z, dz);
+    beyond = std::max(beyond, ex * ex + ey * ey + ez * ez - s * s);
+    low_x = std::max(low_x, dx - s), low_y = std::max(low_y, dy - s), low_z = std::max(low_z, dz - s);
+    high_x = std::min(high_x, dx + s), high_y = std::min(high_y, dy + s), high_z = std::min(high_z, dz + s);
   }
-  d.largest2 = largest2, d.centred2 = centred2;
+  Displacement d;
+  d.beyond = beyond;
   d.low[0] = low_x, d.low[1] = low_y, d.low[2] = low_z;
   d.high[0] = high_x, d.high[1] = high_y, d.high[2] = high_z;
   return d;

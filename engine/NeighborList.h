@@ -21,35 +21,40 @@
 namespace segsweep {
 
 // How far particles have moved since the lists were built, as far as the lists
-// care: the largest displacement, the largest distance of a displacement from
-// a given centre (both squared and in units of each particle's skin over the
-// base skin), and the box that bounds every displacement vector. All combine
+// care. The lists hold while one common displacement c (the bed's motion as
+// one body) is within half its skin of every particle's displacement d_i:
+// `beyond` is the largest |d_i − c|² − (s_i/2)² for the c the caller gave,
+// and `low`, `high` bound the c of the next step, the box where every
+// particle's [d_i − s_i/2, d_i + s_i/2] meets, along each axis. All combine
 // exactly (max and min), so any split into blocks gives the same result.
 struct Displacement {
   static constexpr double inf = std::numeric_limits<double>::infinity();
-  double largest2 = 0;
-  double centred2 = 0;  // about the centre the caller gave: for blocks to combine, the same
-  double low[3] = {inf, inf, inf}, high[3] = {-inf, -inf, -inf};
+  double beyond = -inf;  // about the centre the caller gave: for blocks to combine, the same
+  double low[3] = {-inf, -inf, -inf}, high[3] = {inf, inf, inf};
 
   void include(const Displacement& other) {
-    largest2 = std::max(largest2, other.largest2);
-    centred2 = std::max(centred2, other.centred2);
-    for (int a = 0; a < 3; ++a) low[a] = std::min(low[a], other.low[a]), high[a] = std::max(high[a], other.high[a]);
+    beyond = std::max(beyond, other.beyond);
+    for (int a = 0; a < 3; ++a) low[a] = std::max(low[a], other.low[a]), high[a] = std::min(high[a], other.high[a]);
   }
-  // The middle of the box: the next step's centre, as near as one knows.
+  // The middle of the box where the particles' ranges meet: the next step's
+  // centre, as near as one knows. Of the displacements' own bounding box, a
+  // grain thrown from the surface with a wide skin drew the middle its way,
+  // and the others' skins then ran out: builds came every 85.1 steps on the
+  // 1000-grain bench instead of 92.2, every 63.9 on 20 000 grains instead of
+  // 70.2. Where no c fits every range, the middle still fits them best
+  // (the lists are rebuilt at the next step).
   std::array<double, 3> middle() const {
     std::array<double, 3> c{};
-    if (low[0] <= high[0])
+    if (low[0] > -inf)
       for (int a = 0; a < 3; ++a) c[a] = 0.5 * (low[a] + high[a]);
     return c;
   }
 };
 
-// How far particles begin..end of `r` have moved from `reference`, and from
-// `reference` moved by `centre`, combined with `before` (that of other
-// particles, about the same centre); squared distances are scaled by
-// `weight`, each particle's (base skin / its skin)².
-Displacement displacement(const Vec3Array& r, const Vec3Array& reference, const AlignedArray<double>& weight,
+// How far particles begin..end of `r` have moved from `reference`, about
+// `centre`, combined with `before` (that of other particles, about the same
+// centre); `half_skin` holds each particle's s/2.
+Displacement displacement(const Vec3Array& r, const Vec3Array& reference, const AlignedArray<double>& half_skin,
                           int begin, int end, const std::array<double, 3>& centre, const Displacement& before = {});
 
 class NeighborList {
@@ -111,15 +116,10 @@ class NeighborList {
   double base_skin() const { return skin_; }
   double periodic_side() const { return side_; }
   // The lists hold while no two particles i, j can have closed in by
-  // (s_i + s_j)/2 since reference(): each |d_i − c| ≤ s_i/2 for one c (c = 0,
-  // or c near the bed's common motion, so that a bed shaken or flying as one
-  // body keeps its lists), or the diagonal of the displacements' bounding box,
-  // which bounds every d_i − d_j, within the base skin.
-  bool holds(const Displacement& d) const {
-    double diagonal2 = 0;
-    for (int a = 0; a < 3; ++a) diagonal2 += (d.high[a] - d.low[a]) * (d.high[a] - d.low[a]);
-    return 4 * std::min(d.largest2, d.centred2) <= skin_ * skin_ || diagonal2 <= skin_ * skin_;
-  }
+  // (s_i + s_j)/2 since reference(): each |d_i − c| ≤ s_i/2 for one c (c = 0
+  // just after a build, then near the bed's common motion, so that a bed
+  // shaken or flying as one body keeps its lists).
+  static bool holds(const Displacement& d) { return d.beyond <= 0; }
 
   std::size_t pair_count() const { return partners_.size(); }
   // Half lists: each pair once, under the particle a build found it from
@@ -133,8 +133,8 @@ class NeighborList {
   // decide the next rebuild.
   const Vec3Array& reference() const { return reference_; }
   const AlignedArray<double>& skins() const { return skins_; }
-  // (base skin / skin)² per particle, the displacements' weight.
-  const AlignedArray<double>& weights() const { return weights_; }
+  // s/2 per particle: how far it may move about the common displacement.
+  const AlignedArray<double>& half_skins() const { return half_skins_; }
   long builds() const { return builds_; }
 
  private:
@@ -145,7 +145,6 @@ class NeighborList {
 
   void index_neighbors(int particle_count);
   void make_lists(const Particles& particles, const Vec3Array& at, AlignedArray<double> skins);
-  double weight(double skin) const { return (skin_ / skin) * (skin_ / skin); }  // of a displacement (weights())
 
   double skin_, side_;
   std::vector<int> offsets_, partners_, neighbor_offsets_, neighbors_;
@@ -166,7 +165,7 @@ class NeighborList {
   std::vector<int> grain_intruder_offsets_, grain_intruders_;
   std::vector<int> intruder_offsets_, intruder_partners_;
   Vec3Array reference_;
-  AlignedArray<double> skins_, weights_;
+  AlignedArray<double> skins_, half_skins_;
   std::vector<double> reach_;  // R + s/2 per particle: a pair is listed within the sum of its two
   long builds_ = 0;
 };

@@ -310,7 +310,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
               const int end = last_tile + correction_tile;
               integrator.template correct<E::rotation, true>(q, last_tile, end, acceleration, angular);
               tiles_moved =
-                  displacement(d.particles.position, d.reference, d.weight, last_tile, end, centre, tiles_moved);
+                  displacement(d.particles.position, d.reference, d.half_skin, last_tile, end, centre, tiles_moved);
             }
             integrator.template correct<E::rotation, true>(q, last_tile, own, acceleration, angular);
             ++step;
@@ -322,7 +322,7 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
           // and 0.4 % near 100 ns (3 of 5).
           d.publish(parity);
           const Displacement moved_now =
-              displacement(d.particles.position, d.reference, d.weight, last_tile, own, centre, tiles_moved);
+              displacement(d.particles.position, d.reference, d.half_skin, last_tile, own, centre, tiles_moved);
           d.moved[parity].stamp(moved_now, step);
           // The others' stamps of this step, asked for before the search:
           // 1.9 % more steps a second at 2 threads on the bench.

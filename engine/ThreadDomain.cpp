@@ -116,9 +116,9 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
         if ((p.*state).size()) take(p.*state.*axis, particles.*state.*axis, ghosts_, m);
   }
 
-  reference.resize(m), weight.resize(m);
+  reference.resize(m), half_skin.resize(m);
   for (auto axis : axes) take(lists.reference().*axis, reference.*axis, members_, 0);
-  take(lists.weights(), weight, members_, 0);
+  take(lists.half_skins(), half_skin, members_, 0);
   ready(k, rotation);
 }
 
@@ -364,15 +364,15 @@ void ThreadDomain::finish_build(const std::vector<ThreadDomain>& team, int threa
   const int* offsets = near_lists_.neighbor_offsets().data();
   const int* neighbors = near_lists_.neighbors().data();
   const Vec3Array& at = near_lists_.reference();
-  const double* near_weight = near_lists_.weights().data();
+  const double* near_half_skin = near_lists_.half_skins().data();
   offsets_.resize(m + 1);
   offsets_[0] = 0;
-  reference.resize(m), weight.resize(m);
+  reference.resize(m), half_skin.resize(m);
   for (int a = 0; a < m; ++a) {
     const int s = member_near_[a];
     offsets_[a + 1] = offsets[s + 1] - offsets[s];
     reference.x[a] = at.x[s], reference.y[a] = at.y[s], reference.z[a] = at.z[s];
-    weight[a] = near_weight[s];
+    half_skin[a] = near_half_skin[s];
   }
   std::partial_sum(offsets_.begin(), offsets_.end(), offsets_.begin());
   // Every entry is written and a member's kept, the next entry overwriting

@@ -143,7 +143,7 @@ class ThreadDomain {
   ContactData contacts;
   Vec3Array acceleration, angular_acceleration;  // kept from step to step (sum_pass)
   Vec3Array reference;    // the domain's positions at the neighbour build
-  AlignedArray<double> weight;  // and its displacements' weights (NeighborList::weights)
+  AlignedArray<double> half_skin;  // and its half skins (NeighborList::half_skins)
   StampedDisplacement moved[2];  // since the build, at the last two steps (by parity)
 
  private:

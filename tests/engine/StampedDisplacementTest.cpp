@@ -21,12 +21,12 @@ void step_against(StampedDisplacement (&mine)[2], const StampedDisplacement (&th
     const int parity = int(step & 1);
     const double value = double(step);
     Displacement d;
-    d.largest2 = d.centred2 = value;
+    d.beyond = value;
     for (int a = 0; a < 3; ++a) d.low[a] = d.high[a] = value;
     mine[parity].stamp(d, step);
     theirs[parity].await(step);
     const Displacement& read = theirs[parity].displacement;
-    bool same = read.largest2 == value && read.centred2 == value;
+    bool same = read.beyond == value;
     for (int a = 0; a < 3; ++a) same = same && read.low[a] == value && read.high[a] == value;
     wrong += !same;
   }
