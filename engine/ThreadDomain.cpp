@@ -400,9 +400,15 @@ void ThreadDomain::finish_build(const std::vector<ThreadDomain>& team, int threa
   list = {offsets_.data(), neighbors_.data(), m};
 
   // The ghosts' state, from the rows; radii and masses from `p`, which no
-  // thread writes while the domains run.
+  // thread writes while the domains run. Only the arrays contacts read have
+  // ghost rows (the others keep at least the members'): resizing all 45,
+  // through arrays(), took 9.5–9.8 k cycle-counter ticks of a build, these
+  // eleven 1.4–2.5 k (means, a probe).
   const int g = int(ghosts_.size());
-  for (const auto& named : particles.arrays()) named.second->resize(std::size_t(m + g));
+  particles.radius.resize(m + g), particles.inv_mass.resize(m + g);
+  for (auto state : moving_state)
+    if ((particles.*state).size())
+      for (auto axis : axes) (particles.*state.*axis).resize(m + g);
   take(p.radius, particles.radius, ghosts_, m), take(p.inv_mass, particles.inv_mass, ghosts_, m);
   const bool spin = particles.rotating();
   for (int b = 0; b < h; ++b) {
