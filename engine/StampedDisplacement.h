@@ -2,8 +2,10 @@
 // A domain's displacement at the end of a step, stamped with the step: the
 // other domains wait for the stamp where they would wait at a barrier. A
 // barrier's flag and then the displacement were two cache-line transfers
-// between cores, one after the other, on every step; here the two lines the
-// displacement spans cross together, as the waiter asks for both at once.
+// between cores, one after the other, on every step; here the stamp's two
+// lines, the displacement in the first, cross together, as the waiter asks
+// for both at once. The displacement and one stamp in a single line ran two
+// threads 1–3 % slower (10 alternating pairs, 2 in favour).
 //
 // The one who writes a copy again (two steps on: there are two by parity) has
 // waited for the reader's next stamp, so a reader never sees a newer one

@@ -496,24 +496,35 @@ Particles cube_of_grains() {
   return cube;
 }
 
-// A small grain flying past a bed at rest takes, among the fastest tenth,
-// the widest skin its cell allows, s + 2 (R_max − R) = 5 s: it crosses 20
-// base skins in eight builds, where the base skin would take forty.
+// A small grain flying past a bed takes, among the fastest tenth, the
+// widest skin its cell allows, s + 2 (R_max − R) = 5 s: it crosses 20 base
+// skins in seven builds, where the base skin would take forty. The bed at
+// rest or flying as one body alike: the lists' common displacement is the
+// bed's, which the grain's wide range does not pull its way (the middle of
+// the displacements' bounding box did: the flying bed then took 21 builds).
 TEST_F(NeighborLists, FastGrainTakesAWiderSkin) {
   const Scene scene = free_flight();
-  Particles bed = cube_of_grains();
-  bed.add(0.5e-3, 2000, -5e-3, 0, 0.1);
-  bed.grain_count = bed.size();
-  bed.velocity.x.back() = -1.0;  // away from the bed
   const std::int64_t steps = std::llround(20 * scene.skin / scene.time_step);
-
-  Simulation flight(scene, bed);
   const double room = scene.skin + 2 * (1e-3 - 0.5e-3);
-  EXPECT_EQ(flight.neighbors().skins().back(), room);
-  flight.advance(steps);
-  EXPECT_LT(bed.position.x.back() - flight.particles().position.x.back(), 20.01 * scene.skin);
-  EXPECT_GT(bed.position.x.back() - flight.particles().position.x.back(), 19.99 * scene.skin);
-  EXPECT_LE(flight.neighbors().builds(), 1 + 20 * scene.skin / (room / 2) + 1);
+  for (const std::array<double, 3> bed_velocity : {std::array<double, 3>{0, 0, 0}, {0.6, -0.3, 1.5}}) {
+    SCOPED_TRACE("bed velocity " + std::to_string(bed_velocity[0]) + ", " + std::to_string(bed_velocity[1]) +
+                 ", " + std::to_string(bed_velocity[2]));
+    Particles bed = cube_of_grains();
+    bed.add(0.5e-3, 2000, -5e-3, 0, 0.1);
+    bed.grain_count = bed.size();
+    for (std::size_t i = 0; i < bed.size(); ++i)
+      bed.velocity.x[i] = bed_velocity[0], bed.velocity.y[i] = bed_velocity[1], bed.velocity.z[i] = bed_velocity[2];
+    bed.velocity.x.back() -= 1.0;  // away from the bed
+
+    Simulation flight(scene, bed);
+    EXPECT_EQ(flight.neighbors().skins().back(), room);
+    flight.advance(steps);
+    const double crossed = (bed.position.x.back() - flight.particles().position.x.back()) -
+                           (bed.position.x[0] - flight.particles().position.x[0]);
+    EXPECT_LT(crossed, 20.01 * scene.skin);
+    EXPECT_GT(crossed, 19.99 * scene.skin);
+    EXPECT_LE(flight.neighbors().builds(), 1 + 20 * scene.skin / (room / 2) + 1);
+  }
 }
 
 // A cube of grains in free flight, 2.5 mm apart, crossing 40 skins: moving as
