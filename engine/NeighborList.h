@@ -37,12 +37,14 @@ struct Displacement {
     for (int a = 0; a < 3; ++a) low[a] = std::max(low[a], other.low[a]), high[a] = std::min(high[a], other.high[a]);
   }
   // The middle of the box where the particles' ranges meet: the next step's
-  // centre, as near as one knows. Of the displacements' own bounding box, a
-  // grain thrown from the surface with a wide skin drew the middle its way,
-  // and the others' skins then ran out: builds came every 85.1 steps on the
-  // 1000-grain bench instead of 92.2, every 63.9 on 20 000 grains instead of
-  // 70.2. Where no c fits every range, the middle still fits them best
-  // (the lists are rebuilt at the next step).
+  // centre, as near as one knows. The displacements' own bounding box
+  // weighed every particle alike, though a fast grain's wide skin lets it
+  // stray farther: with its middle, builds came every 85.1 steps on the
+  // 1000-grain bench instead of 92.2, every 63.9 on 20 000 grains instead
+  // of 70.2, and a bed flying as one body past a fast grain rebuilt three
+  // times as often (NeighborLists.FastGrainTakesAWiderSkin). Where no c
+  // fits every range, the middle still fits them best (the lists are
+  // rebuilt at the next step).
   std::array<double, 3> middle() const {
     std::array<double, 3> c{};
     if (low[0] > -inf)
