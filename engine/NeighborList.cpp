@@ -221,8 +221,6 @@ void NeighborList::adopt(const Vec3Array& r, AlignedArray<double> skins, std::ve
   const int n = int(neighbor_offsets.size()) - 1;
   reference_ = r;
   skins_ = std::move(skins);
-  half_skins_.resize(n);
-  for (int i = 0; i < n; ++i) half_skins_[i] = 0.5 * skins_[i];
   neighbor_offsets_ = std::move(neighbor_offsets), neighbors_ = std::move(neighbors);
   offsets_.assign(n + 1, 0);
   partners_.clear();
@@ -240,14 +238,13 @@ void NeighborList::make_lists(const Particles& p, const Vec3Array& r, AlignedArr
     throw std::invalid_argument("neighbour lists need a skin for each of the " + std::to_string(n) + " particles, got " +
                                 std::to_string(skins.size()));
   skins_ = std::move(skins);
-  half_skins_.resize(n), reach_.resize(n);
+  reach_.resize(n);
   for (int i = 0; i < n; ++i) {
     const double s = skins_[i];
-    // skins_for() gives none below the base skin: a checkpoint's that is was not written by a build.
+    // skins_for() gives none below the base skin: such a skin comes from no build.
     if (!(s >= skin_) || !std::isfinite(s))
       throw std::invalid_argument("particle " + std::to_string(i) + "'s neighbour skin " + std::to_string(s) +
                                   " m is not a finite skin of at least the base skin, " + std::to_string(skin_) + " m");
-    half_skins_[i] = 0.5 * s;
     reach_[i] = reach(p.radius[i], s);
   }
 

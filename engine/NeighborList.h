@@ -135,8 +135,6 @@ class NeighborList {
   // decide the next rebuild.
   const Vec3Array& reference() const { return reference_; }
   const AlignedArray<double>& skins() const { return skins_; }
-  // s/2 per particle: how far it may move about the common displacement.
-  const AlignedArray<double>& half_skins() const { return half_skins_; }
   long builds() const { return builds_; }
 
  private:
@@ -167,7 +165,7 @@ class NeighborList {
   std::vector<int> grain_intruder_offsets_, grain_intruders_;
   std::vector<int> intruder_offsets_, intruder_partners_;
   Vec3Array reference_;
-  AlignedArray<double> skins_, half_skins_;
+  AlignedArray<double> skins_;
   std::vector<double> reach_;  // R + s/2 per particle: a pair is listed within the sum of its two
   long builds_ = 0;
 };

@@ -118,7 +118,7 @@ void ThreadDomain::enter(Particles& p, const NeighborList& lists, const ForcePar
 
   reference.resize(m), half_skin.resize(m);
   for (auto axis : axes) take(lists.reference().*axis, reference.*axis, members_, 0);
-  take(lists.half_skins(), half_skin, members_, 0);
+  for (int k = 0; k < m; ++k) half_skin[k] = 0.5 * lists.skins()[members_[k]];
   ready(k, rotation);
 }
 
@@ -364,7 +364,7 @@ void ThreadDomain::finish_build(const std::vector<ThreadDomain>& team, int threa
   const int* offsets = near_lists_.neighbor_offsets().data();
   const int* neighbors = near_lists_.neighbors().data();
   const Vec3Array& at = near_lists_.reference();
-  const double* near_half_skin = near_lists_.half_skins().data();
+  const double* near_skin = near_lists_.skins().data();
   offsets_.resize(m + 1);
   offsets_[0] = 0;
   reference.resize(m), half_skin.resize(m);
@@ -372,7 +372,7 @@ void ThreadDomain::finish_build(const std::vector<ThreadDomain>& team, int threa
     const int s = member_near_[a];
     offsets_[a + 1] = offsets[s + 1] - offsets[s];
     reference.x[a] = at.x[s], reference.y[a] = at.y[s], reference.z[a] = at.z[s];
-    half_skin[a] = near_half_skin[s];
+    half_skin[a] = 0.5 * near_skin[s];
   }
   std::partial_sum(offsets_.begin(), offsets_.end(), offsets_.begin());
   // Every entry is written and a member's kept, the next entry overwriting

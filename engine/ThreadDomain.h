@@ -143,7 +143,7 @@ class ThreadDomain {
   ContactData contacts;
   Vec3Array acceleration, angular_acceleration;  // kept from step to step (sum_pass)
   Vec3Array reference;    // the domain's positions at the neighbour build
-  AlignedArray<double> half_skin;  // and its half skins (NeighborList::half_skins)
+  AlignedArray<double> half_skin;  // and its skins' halves: how far each may move about the common displacement
   StampedDisplacement moved[2];  // since the build, at the last two steps (by parity)
 
  private:
