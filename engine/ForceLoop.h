@@ -89,6 +89,7 @@ struct ContactData {
   // when every particle's accelerations are to be set).
   std::vector<int> touching;
   int busy_count = -1;
+  int floor_count = 0, lateral_count = 0;  // of floor_particle and lateral_particle, so far this step
   Vec3Array contact_force, contact_moment;
   // Each step: the particles that may touch the floor, the lateral wall, in
   // ascending order, with their wall contacts' force, n × S and whether they
@@ -120,19 +121,22 @@ using contact::Vec3;
 constexpr int flag_busy = 1, flag_floor = 2, flag_lateral = 4;
 
 #if SEGSWEEP_LANES
-// sum_pass's three compactions, sixteen particles at a time (Lanes.h): the
-// scalar loop was about a twentieth of a step. `busy` may be `flagged`
-// itself: a store at count <= i overwrites only flags already read. Each
-// output has room for 16 more than n.
-SEGSWEEP_LANES_TARGET inline int compact_in_lanes(const int* flagged, int n, int* busy, int* floor_particle,
-                                                  int* lateral_particle, int& floor_count, int& lateral_count) {
+// sum_pass's three compactions of particles begin..end, sixteen at a time
+// (Lanes.h), after the `count`, `floor_count` and `lateral_count` before
+// them: the scalar loop was about a twentieth of a step. `busy` may be
+// `flagged` itself: a store at count <= i overwrites only flags already
+// read. Each output has room for 16 more than the particles.
+SEGSWEEP_LANES_TARGET inline void compact_in_lanes(const int* flagged, int begin, int end, int* busy,
+                                                   int* floor_particle, int* lateral_particle, int& busy_count,
+                                                   int& floor_total, int& lateral_total) {
+  // Counted in locals: the stores through the outputs might alias the references.
+  int count = busy_count, floor_count = floor_total, lateral_count = lateral_total;
   const __m512i busy_bit = _mm512_set1_epi32(flag_busy), floor_bit = _mm512_set1_epi32(flag_floor),
                 lateral_bit = _mm512_set1_epi32(flag_lateral), sixteen = _mm512_set1_epi32(16);
-  __m512i index = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-  int count = 0;
-  floor_count = 0, lateral_count = 0;
-  for (int i = 0; i < n; i += 16, index = _mm512_add_epi32(index, sixteen)) {
-    const int left = n - i;
+  __m512i index = _mm512_add_epi32(_mm512_set1_epi32(begin),
+                                   _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));
+  for (int i = begin; i < end; i += 16, index = _mm512_add_epi32(index, sixteen)) {
+    const int left = end - i;
     const __mmask16 valid = left >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << left) - 1);
     // No lambda: it would not take the function's target.
     const __m512i flags = _mm512_maskz_loadu_epi32(valid, flagged + i);
@@ -145,7 +149,7 @@ SEGSWEEP_LANES_TARGET inline int compact_in_lanes(const int* flagged, int n, int
     count += __builtin_popcount(touching);
     floor_count += __builtin_popcount(floor), lateral_count += __builtin_popcount(lateral);
   }
-  return count;
+  busy_count = count, floor_total = floor_count, lateral_total = lateral_count;
 }
 #endif
 
@@ -297,14 +301,14 @@ inline void collect_incoming(ContactData& data, int n) {
   }
 }
 
-// The wall contacts of particles particle[0..count), in SIMD lanes: the
+// The wall contacts of particles particle[w0..w1), in SIMD lanes: the
 // floor's normal is (0, 0, 1), the lateral wall's points to the axis;
 // touching[w] says whether particle[w] does touch (a lateral one was flagged
 // within 1e-9 of the wall).
 template <bool Lateral, bool Friction, bool Rotation>
 SEGSWEEP_HOT_LOOP void wall_forces(const Particles& p, const ForceParameters& k, WallMotion wall,
-                                   const int* __restrict particle, int count, Vec3Array& force, Vec3Array& moment,
-                                   int* __restrict touching) {
+                                   const int* __restrict particle, int w0, int w1, Vec3Array& force,
+                                   Vec3Array& moment, int* __restrict touching) {
   const double *__restrict px = p.position.x.data(), *__restrict py = p.position.y.data(),
                            *__restrict pz = p.position.z.data();
   const double *__restrict vx = p.velocity.x.data(), *__restrict vy = p.velocity.y.data(),
@@ -317,7 +321,7 @@ SEGSWEEP_HOT_LOOP void wall_forces(const Particles& p, const ForceParameters& k,
   double *__restrict mx = moment.x.data(), *__restrict my = moment.y.data(), *__restrict mz = moment.z.data();
   const Material material = k.wall;
 #pragma omp simd
-  for (int w = 0; w < count; ++w) {
+  for (int w = w0; w < w1; ++w) {
     const int i = particle[w];
     const double radius_i = radius[i];
     double overlap, nx, ny, nz;
@@ -343,22 +347,26 @@ SEGSWEEP_HOT_LOOP void wall_forces(const Particles& p, const ForceParameters& k,
   }
 }
 
-// Sums each particle's contacts in list order, adds its wall contacts and
-// gravity, and stores its accelerations. Most grains of a shaken bed touch
-// nothing at a given step, and keep the accelerations of touching nothing
-// from the pass before: the particles it summed in full are set back to
-// those, then a loop in SIMD lanes flags those that may touch a wall (a grain
-// clear of the cylinder by a relative 1e-9 cannot, so it takes no square
-// root) or that receive a contact from a lower partner; the step's contacts
-// flag the bodies that computed them; the wall contacts are computed in SIMD
-// lanes over the particles flagged for each wall; a last loop sums the
-// flagged ones in full. `acceleration` and `angular_acceleration` are the
-// same arrays at every pass between two prepare()s of `data`. Ghosts: the
-// domain has pairs with ghosts (a team of one has none).
+// Sums the contacts of particles begin..end in list order, adds their wall
+// contacts and gravity, and stores their accelerations; a step's pass goes
+// from 0 to the list's count in one call or in tiles, each just before the
+// integrator's over the same particles, which then finds their positions
+// in cache. Most grains of a shaken bed touch nothing at a given step, and
+// keep the accelerations of touching nothing from the pass before: at
+// begin = 0, the particles last summed in full are set back to those; then a
+// loop in SIMD lanes flags those that may touch a wall (a grain clear of the
+// cylinder by a relative 1e-9 cannot, so it takes no square root) or that
+// receive a contact from a lower partner; the contacts flag the bodies that
+// computed them; the wall contacts are computed in SIMD lanes over the
+// particles flagged for each wall; a last loop sums the flagged ones in
+// full. `acceleration` and `angular_acceleration` are the same arrays at
+// every pass between two prepare()s of `data`. Ghosts: the domain has pairs
+// with ghosts (a team of one has none), whose contacts, laid out after the
+// own ones, flag their bodies in one call from 0 to the count only.
 template <bool Gravity, bool Rotation, bool WallFriction, bool LateralWall, bool Ghosts>
 SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForceParameters& k,
                                 ContactData& data, WallMotion wall, Vec3Array& acceleration,
-                                Vec3Array& angular_acceleration) {
+                                Vec3Array& angular_acceleration, int begin, int end) {
   const int n = list.count;
   const int *__restrict before = data.contacts_before.data(), *__restrict own_begin = data.own_begin.data();
   const int *__restrict incoming = data.incoming.data(), *__restrict incoming_count = data.incoming_count.data();
@@ -380,8 +388,10 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
   };
   // The last loop's accelerations with no force and no n × S, the same
   // operations written apart: one function for both cost one thread 1–2 %
-  // (twice, five alternating pairs each, all against).
-  auto at_rest = [&](int i) {
+  // (twice, five alternating pairs each, all against). Inlined by force:
+  // called once the set-back sat in a branch, it took 5 % of a run's samples
+  // (perf) and one thread on 1000 grains ran 2.5 % slower (10 pairs, all).
+  auto at_rest = [&](int i) __attribute__((always_inline)) {
     ax[i] = 0.0 * inv_mass[i], ay[i] = 0.0 * inv_mass[i], az[i] = 0.0 * inv_mass[i];
     if constexpr (Gravity) az[i] -= k.gravity;
     if constexpr (Rotation) {
@@ -389,16 +399,19 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
       bx[i] = scale * 0.0, by[i] = scale * 0.0, bz[i] = scale * 0.0;
     }
   };
-  // Storing every particle's, step after step the same, streamed six arrays
-  // more: one thread 5 % slower on the bench.
-  if (data.busy_count < 0) {
+  if (begin == 0) {
+    // Storing every particle's, step after step the same, streamed six
+    // arrays more: one thread 5 % slower on the bench.
+    if (data.busy_count < 0) {
 #pragma omp simd
-    for (int i = 0; i < n; ++i) at_rest(i);
-  } else {
-    for (int b = 0; b < data.busy_count; ++b) at_rest(flagged[b]);
+      for (int i = 0; i < n; ++i) at_rest(i);
+    } else {
+      for (int b = 0; b < data.busy_count; ++b) at_rest(flagged[b]);
+    }
+    data.busy_count = 0, data.floor_count = 0, data.lateral_count = 0;
   }
 #pragma omp simd
-  for (int i = 0; i < n; ++i) {
+  for (int i = begin; i < end; ++i) {
     const bool floor = radius[i] - (pz[i] - wall.z) > 0;
     bool lateral = false;
     if constexpr (LateralWall) lateral = px[i] * px[i] + py[i] * py[i] > clear2(i);
@@ -408,33 +421,36 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
   // counting each particle's contacts would take a gather per particle.
   const int* __restrict particle = data.pair_particle.data();
   const int* __restrict contact_pair = data.contact_pair.data();
-  for (int c = 0; c < before[data.pairs()]; ++c) flagged[particle[contact_pair[c]]] |= flag_busy;
+  const int last_contact = end == n ? before[data.pairs()] : before[own_begin[end]];
+  for (int c = before[own_begin[begin]]; c < last_contact; ++c) flagged[particle[contact_pair[c]]] |= flag_busy;
   int* const busy = flagged;  // compacted in place: busy[b] is written after flagged[b] is read
   int *__restrict floor_particle = data.floor_particle.data(), *__restrict lateral_particle = data.lateral_particle.data();
-  int count = 0, floor_count = 0, lateral_count = 0;
+  const int first_busy = data.busy_count, first_floor = data.floor_count, first_lateral = data.lateral_count;
+  int count = first_busy, floor_count = first_floor, lateral_count = first_lateral;
 #if SEGSWEEP_LANES
   if (lanes::on)
-    count = compact_in_lanes(flagged, n, busy, floor_particle, lateral_particle, floor_count, lateral_count);
+    compact_in_lanes(flagged, begin, end, busy, floor_particle, lateral_particle, count, floor_count, lateral_count);
   else
 #endif
-    for (int i = 0; i < n; ++i) {
+    for (int i = begin; i < end; ++i) {
       const int flags = flagged[i];
       busy[count] = i, floor_particle[floor_count] = i, lateral_particle[lateral_count] = i;
       count += (flags & flag_busy) != 0, floor_count += (flags & flag_floor) != 0,
           lateral_count += (flags & flag_lateral) != 0;
     }
-  wall_forces<false, true, Rotation>(p, k, wall, floor_particle, floor_count, data.floor_force, data.floor_moment,
-                                     data.floor_touching.data());
+  wall_forces<false, true, Rotation>(p, k, wall, floor_particle, first_floor, floor_count, data.floor_force,
+                                     data.floor_moment, data.floor_touching.data());
   if constexpr (LateralWall)
-    wall_forces<true, WallFriction, Rotation>(p, k, wall, lateral_particle, lateral_count, data.lateral_force,
-                                              data.lateral_moment, data.lateral_touching.data());
+    wall_forces<true, WallFriction, Rotation>(p, k, wall, lateral_particle, first_lateral, lateral_count,
+                                              data.lateral_force, data.lateral_moment,
+                                              data.lateral_touching.data());
 
   const double *__restrict cfx = data.contact_force.x.data(), *__restrict cfy = data.contact_force.y.data(),
                            *__restrict cfz = data.contact_force.z.data();
   const Vec3Array& contact_moment = Rotation ? data.contact_moment : data.contact_force;  // read only with rotation
   const double *__restrict cmx = contact_moment.x.data(), *__restrict cmy = contact_moment.y.data(),
                            *__restrict cmz = contact_moment.z.data();
-  int next_floor = 0, next_lateral = 0;
+  int next_floor = first_floor, next_lateral = first_lateral;
   // Each wall's contacts were computed above for its particles in ascending order.
   auto add_wall = [&](int i, const int* wall_particle, int wall_count, int& next, const std::vector<int>& touching,
                       const Vec3Array& wall_force, const Vec3Array& wall_moment, Vec3& force, Vec3& moment) {
@@ -445,7 +461,7 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
     }
     ++next;
   };
-  for (int b = 0; b < count; ++b) {
+  for (int b = first_busy; b < count; ++b) {
     const int i = busy[b];
     // A contact a partner computed acts on i negated; n × S is the same.
     double force_x = 0, force_y = 0, force_z = 0, moment_x = 0, moment_y = 0, moment_z = 0;
@@ -479,12 +495,12 @@ SEGSWEEP_HOT_LOOP void sum_pass(const Particles& p, ListView list, const ForcePa
     store(acceleration, i, a);
     if constexpr (Rotation) store(angular_acceleration, i, (-radius_i * inv_inertia[i]) * moment);
   }
-  data.busy_count = count;
+  data.busy_count = count, data.floor_count = floor_count, data.lateral_count = lateral_count;
 }
 
 }  // namespace detail
 
-// A step's accelerations of the particles a list covers, in three phases, for
+// A step's accelerations of the particles a list covers, in four phases, for
 // the effect set E. The first two read only the domain's own particles, so a
 // thread runs them while the ghosts' states are on their way.
 template <class E>
@@ -499,16 +515,22 @@ void compute_own_contacts(const Particles& p, ListView list, const ForceParamete
   detail::collect_incoming(data, list.count);
 }
 
-// With the ghosts' states in place.
+// With the ghosts' states in place: their pairs' contacts.
 template <class E>
-void finish_accelerations(const Particles& p, ListView list, const ForceParameters& k, ContactData& data,
-                          WallMotion wall, Vec3Array& acceleration, Vec3Array& angular_acceleration) {
+void compute_ghost_contacts(const Particles& p, const ForceParameters& k, ContactData& data) {
   detail::find_contacts<E::periodic_sides>(p, k, data, data.own_pairs(), data.pairs());
   detail::contact_forces<E::rotation, E::grain_friction, E::periodic_sides>(
       p, k, data, data.contacts_before[data.own_pairs()], data.contacts_before[data.pairs()]);
+}
+
+// Then the accelerations of particles begin..end, as sum_pass takes them.
+template <class E>
+void sum_accelerations(const Particles& p, ListView list, const ForceParameters& k, ContactData& data,
+                       WallMotion wall, Vec3Array& acceleration, Vec3Array& angular_acceleration, int begin,
+                       int end) {
   auto sum = [&](auto ghosts) {
     detail::sum_pass<E::gravity, E::rotation, E::wall_friction, E::lateral_wall, decltype(ghosts)::value>(
-        p, list, k, data, wall, acceleration, angular_acceleration);
+        p, list, k, data, wall, acceleration, angular_acceleration, begin, end);
   };
   if (data.ghosts()) sum(std::true_type{});
   else sum(std::false_type{});
@@ -519,7 +541,8 @@ void compute_accelerations(const Particles& p, ListView list, const ForceParamet
                            WallMotion wall, Vec3Array& acceleration, Vec3Array& angular_acceleration) {
   find_own_contacts<E>(p, k, data);
   compute_own_contacts<E>(p, list, k, data);
-  finish_accelerations<E>(p, list, k, data, wall, acceleration, angular_acceleration);
+  compute_ghost_contacts<E>(p, k, data);
+  sum_accelerations<E>(p, list, k, data, wall, acceleration, angular_acceleration, 0, list.count);
 }
 
 }  // namespace segsweep

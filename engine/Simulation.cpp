@@ -296,9 +296,13 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
           } else {
             const WallMotion wall =
                 WallMotion::at<E::vibration>(scene_.vibration, double(step + 1) * scene_.time_step);
-            finish_accelerations<E>(d.particles, d.list, d.force, d.contacts, wall, d.acceleration,
-                                    d.angular_acceleration);
+            compute_ghost_contacts<E>(d.particles, d.force, d.contacts);
+            auto sum = [&](int begin, int end) {
+              sum_accelerations<E>(d.particles, d.list, d.force, d.contacts, wall, d.acceleration,
+                                   d.angular_acceleration, begin, end);
+            };
             if (step + 1 == last) {  // predicts nothing: the centre stays; the region's end waits
+              sum(0, own);
               integrator.template correct<E::rotation, false>(q, 0, own, acceleration, angular);
               ++step;
 #pragma omp master
@@ -308,10 +312,12 @@ void Simulation::run(const Integrator& integrator, std::int64_t steps) {
             }
             for (; !d.publishes() && own - last_tile > correction_tile; last_tile += correction_tile) {
               const int end = last_tile + correction_tile;
+              sum(last_tile, end);
               integrator.template correct<E::rotation, true>(q, last_tile, end, acceleration, angular);
               tiles_moved =
                   displacement(d.particles.position, d.reference, d.half_skin, last_tile, end, centre, tiles_moved);
             }
+            sum(last_tile, own);
             integrator.template correct<E::rotation, true>(q, last_tile, own, acceleration, angular);
             ++step;
           }

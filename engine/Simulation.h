@@ -74,16 +74,20 @@ class Simulation {
   }
 
   // A domain larger than this that publishes nothing (a team of one) is
-  // corrected in tiles of as many particles, each tile's displacement
-  // measured right after it. Gear's 30 arrays of a 20 000-grain bed stream
-  // from L3 (5.8 MB a step against a core's 1 MB of L2); the displacement
-  // then reads the tile's positions, just written, from L2 instead of
-  // streaming them a second time (one thread on 20 000 grains +1.6 %, the
-  // median of 17 alternating pairs, 11 in favour, on a noisy host). Smaller
-  // tiles cost more in restarted streams than they save: 1000 grains in
-  // tiles of 256 ran 10 % slower. A domain that publishes measures its
-  // displacement after publish(), whose stores drain under it (run()): in
-  // tiles, two threads on 20 000 grains ran 2–7 % slower (0 of 4 pairs).
+  // summed and corrected in tiles of as many particles, each tile's
+  // displacement measured right after it (a domain that reads ghosts
+  // publishes too: the lists are symmetric). Gear's 30 arrays of a
+  // 20 000-grain bed stream from L3 (5.8 MB a step against a core's 1 MB of
+  // L2); the corrector then reads the positions the sum pass has just read
+  // for the walls, and the displacement those the corrector has just
+  // written, from L2 instead of streaming them again. The displacement in
+  // tiles: one thread on 20 000 grains +1.6 % (the median of 17 alternating
+  // pairs, 11 in favour, on a noisy host); the sum pass too: +5 % more
+  // (10 pairs, 8 in favour). Smaller tiles cost more in restarted streams
+  // than they save: 1000 grains in tiles of 256 ran 10 % slower. A domain
+  // that publishes measures its displacement after publish(), whose stores
+  // drain under it (run()): in tiles, two threads on 20 000 grains ran 2–7 %
+  // slower (0 of 4 pairs).
   static constexpr int correction_tile = 1024;
 
  private:

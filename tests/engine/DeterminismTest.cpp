@@ -266,8 +266,8 @@ TEST(LargeIntruder, SameBitsWhenItStraddlesTheCut) {
 }
 
 // A bed of two and a half tiles (Simulation::correction_tile): one thread
-// corrects it in three tiles, two and three threads, whose domains publish,
-// their shares at once; the displacement of every tile decides the
+// sums and corrects it in three tiles, two and three threads, whose domains
+// publish, their shares at once; the displacement of every tile decides the
 // rebuilds, and the trajectory and the rebuild schedule are the same.
 TEST(LargeBed, SameBitsCorrectedInTilesOrAtOnce) {
   Case c{"cylinder, Gear, large", ContainerKind::cylinder, IntegratorKind::gear};
