@@ -266,9 +266,10 @@ TEST(LargeIntruder, SameBitsWhenItStraddlesTheCut) {
 }
 
 // A bed of two and a half tiles (Simulation::correction_tile): one thread
-// sums and corrects it in three tiles, two and three threads, whose domains
-// publish, their shares at once; the displacement of every tile decides the
-// rebuilds, and the trajectory and the rebuild schedule are the same.
+// sums and corrects it in three tiles, with the hand-written lanes or
+// without, two and three threads, whose domains publish, their shares at
+// once; the displacement of every tile decides the rebuilds, and the
+// trajectory and the rebuild schedule are the same.
 TEST(LargeBed, SameBitsCorrectedInTilesOrAtOnce) {
   Case c{"cylinder, Gear, large", ContainerKind::cylinder, IntegratorKind::gear};
   Scene scene = shaken_scene(c, 5 * Simulation::correction_tile / 2);
@@ -287,6 +288,14 @@ TEST(LargeBed, SameBitsCorrectedInTilesOrAtOnce) {
     EXPECT_EQ(first_difference(one.particles(), many.particles()), "") << threads << " threads";
     EXPECT_EQ(one.neighbors().builds(), many.neighbors().builds()) << threads << " threads";
     EXPECT_TRUE(one.neighbors().reference() == many.neighbors().reference()) << threads << " threads";
+  }
+  if (lanes::use(true)) {  // a CPU with them: the scalar compactions in tiles
+    lanes::use(false);
+    omp_set_num_threads(1);
+    Simulation scalar(scene, bed);
+    scalar.advance(steps);
+    EXPECT_EQ(first_difference(one.particles(), scalar.particles()), "") << "without lanes";
+    lanes::use(true);
   }
   omp_set_num_threads(2);
 }
