@@ -434,7 +434,7 @@ void Simulation::build_in_domains(ThreadDomain& domain, TeamBarrier& barrier, bo
     }
     domain.take_slab(domains_, t, partition_, axis, particles_);
     barrier.wait(t, threads);
-    domain.hold_slab();
+    domain.hold_slab(particles_);
     // No domain reads the partition again before connect().
 #pragma omp master
     {

@@ -175,40 +175,62 @@ void ThreadDomain::take_slab(const std::vector<ThreadDomain>& team, int thread, 
   slab_members_.clear();
   for (int i = 0; i < int(slab_owner_.size()); ++i)
     if (slab_owner_[i] == thread) slab_members_.push_back(i);
+  const std::vector<int>& owner = partition.owner();
+  const std::vector<int>& local = partition.local();
+  // Consecutive local indices of one domain are copied as one run, not
+  // element by element (the cut then took 155 cycle-counter ticks of a
+  // two-thread step against 229): the arrivals from the others' arrays into
+  // slab_, then, in hold_slab(), they and the members that stay.
+  arrivals_.clear(), merge_.clear();
+  auto extend = [](std::vector<Run>& runs, int first, int source, int index) {
+    if (!runs.empty() && runs.back().source == source && runs.back().index + runs.back().count == index)
+      ++runs.back().count;
+    else
+      runs.push_back({first, source, index, 1});
+  };
+  int arrived = 0;
+  for (int k = 0; k < int(slab_members_.size()); ++k) {
+    const int i = slab_members_[k];
+    if (owner[i] == thread) {
+      extend(merge_, k, 0, local[i]);
+    } else {
+      extend(arrivals_, arrived, owner[i], local[i]);
+      extend(merge_, k, 1, arrived++);
+    }
+  }
   shape_like(slab_, p);
   const auto to = slab_.arrays();
-  for (const auto& named : to) named.second->resize(slab_members_.size());
+  for (const auto& named : to) named.second->resize(arrived);
   // Domains with members have the bed's arrays, in its order.
   std::vector<std::vector<std::pair<std::string, const AlignedArray<double>*>>> from(team.size());
   for (std::size_t u = 0; u < team.size(); ++u)
     if (team[u].own()) from[u] = std::as_const(team[u].particles).arrays();
-  const std::vector<int>& owner = partition.owner();
-  const std::vector<int>& local = partition.local();
-  // Most of a slab stays in the domain that held it, at consecutive local
-  // indices: each array is copied in runs, not element by element (the cut
-  // then took 155 cycle-counter ticks of a two-thread step against 229).
-  struct Run {
-    int first, owner, local, count;
-  };
-  std::vector<Run> runs;
-  for (int k = 0; k < int(slab_members_.size()); ++k) {
-    const int i = slab_members_[k];
-    if (!runs.empty() && runs.back().owner == owner[i] && runs.back().local + runs.back().count == local[i])
-      ++runs.back().count;
-    else
-      runs.push_back({k, owner[i], local[i], 1});
-  }
   for (std::size_t a = 0; a < to.size(); ++a) {
     double* copy = to[a].second->data();
-    for (const Run& run : runs) {
-      const double* source = from[run.owner][a].second->data() + run.local;
+    for (const Run& run : arrivals_) {
+      const double* source = from[run.source][a].second->data() + run.index;
       std::copy(source, source + run.count, copy + run.first);
     }
   }
 }
 
-void ThreadDomain::hold_slab() {
-  std::swap(particles, slab_);
+// In place: a fresh copy of the whole slab wrote some 200 kB of lines cold
+// since the cut before, 70–150 k cycle-counter ticks of each cut, where
+// the members' own arrays are in the core's cache.
+void ThreadDomain::hold_slab(const Particles& p) {
+  const int stay = own();
+  // Either may hold no particle, and then no Ω.
+  shape_like(particles, p), shape_like(slab_, p);
+  const auto to = particles.arrays();
+  const auto arrived = slab_.arrays();
+  for (std::size_t a = 0; a < to.size(); ++a) {
+    AlignedArray<double>& array = *to[a].second;
+    scratch_.assign(array.begin(), array.begin() + std::min<std::size_t>(stay, array.size()));
+    array.resize(slab_members_.size());
+    const double* source[2] = {scratch_.data(), arrived[a].second->data()};
+    for (const Run& run : merge_)
+      std::copy(source[run.source] + run.index, source[run.source] + run.index + run.count, array.data() + run.first);
+  }
   members_.swap(slab_members_);
 }
 

@@ -88,13 +88,14 @@ class ThreadDomain {
   //    part about as many in a cylinder, and a new axis moves half the bed.
   //    Every domain finds the same.
   static int fewest_across(const std::vector<ThreadDomain>& team, int axis);
-  // 3. The state of this thread's slab along `axis`, from the domains that
-  //    hold it (by `partition`, still the old cut), set aside. `p`, the
-  //    bed, gives the arrays' shape.
+  // 3. The state of the particles that come to this thread's slab along
+  //    `axis` from the other domains (by `partition`, still the old cut),
+  //    set aside. `p`, the bed, gives the arrays' shape.
   void take_slab(const std::vector<ThreadDomain>& team, int thread, const DomainPartition& partition, int axis,
                  const Particles& p);
-  // 4. The slab's particles become the members.
-  void hold_slab();
+  // 4. The slab's particles become the members: those that stay and those
+  //    that came, in ascending index.
+  void hold_slab(const Particles& p);
   const std::vector<int>& slab_owner() const { return slab_owner_; }
 
   // Thread `thread`'s share of the bed's positions and skins at the
@@ -165,7 +166,13 @@ class ThreadDomain {
   std::array<long, 3> across_{};                  // per axis tried, the entries its slabs part
   std::vector<std::pair<double, int>> trial_keys_;
   std::vector<int> slab_owner_, slab_members_;  // per particle its slab's thread; this thread's, ascending
-  Particles slab_;                               // their state
+  Particles slab_;                               // the state of those that come from other domains
+  struct Run {  // count elements from `source` at `index` on, to `first` on
+    int first, source, index, count;
+  };
+  std::vector<Run> arrivals_;  // from the domains (by thread) into slab_
+  std::vector<Run> merge_;     // into the members, from their old place (0) or slab_ (1)
+  AlignedArray<double> scratch_;  // an array's members before the merge
   void ready(const ForceParameters& k, bool rotation);  // what enter() and finish_build() share
 
   // A build in the domain (begin_build() to finish_build()):
