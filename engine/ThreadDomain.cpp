@@ -225,7 +225,7 @@ void ThreadDomain::hold_slab(const Particles& p) {
   const auto arrived = slab_.arrays();
   for (std::size_t a = 0; a < to.size(); ++a) {
     AlignedArray<double>& array = *to[a].second;
-    scratch_.assign(array.begin(), array.begin() + std::min<std::size_t>(stay, array.size()));
+    scratch_.assign(array.begin(), array.begin() + stay);
     array.resize(slab_members_.size());
     const double* source[2] = {scratch_.data(), arrived[a].second->data()};
     for (const Run& run : merge_)
